@@ -1,0 +1,104 @@
+//! FMI 2.0 Co-Simulation export: one generic wrapper, one model.
+//!
+//! The layering follows the Modelica Reference-FMUs: everything the standard says about the
+//! C API (which call is allowed in which state, which variable may be set when, NULL
+//! pointers, logging, FMU states, status codes) lives here, once, in code that knows nothing
+//! about shaking tables; the model implements [`Model`] in safe Rust and never sees a call
+//! the standard forbids. That keeps the two reviewable separately: the wrapper against the
+//! standard, the model against `MODEL.md`.
+//!
+//! - [`types`]: the C types, by hand (no bindgen in the FMU build).
+//! - [`state`]: the state machine as one table, transcribed from FMI 2.0.5 §4.2.4.
+//! - [`uri`]: `fmuResourceLocation` → resources directory.
+//! - [`instance`]: one FMU instance: state, logging, the calls in Rust types.
+//! - [`snapshot`]: FMU states, in memory and serialised.
+//! - [`export`]: the C entry points, generated for the concrete model by [`export_fmi2!`].
+//!
+//! There is no global mutable state: each instance is reached only through its own
+//! pointer, so instances are independent and may live on different threads.
+
+pub mod export;
+pub mod instance;
+pub mod snapshot;
+pub mod state;
+pub mod types;
+pub mod uri;
+
+pub use instance::{Instance, LOG_CATEGORIES};
+pub use state::{Func, State};
+
+use std::path::PathBuf;
+
+/// The FMI base type of a value reference: each type has its own value-reference space.
+/// Enumeration variables go through the Integer API.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// What the wrapper needs to know about a variable to decide whether a call may touch it.
+///
+/// `initial` is the *effective* value: the attribute from `modelDescription.xml`, or where
+/// it is absent, the default the standard's §2.2.7 table gives for the causality and
+/// variability (e.g. `Exact` for parameters). `None` only where the standard allows no
+/// `initial` at all (inputs, the independent variable).
+pub struct VarInfo {
+    pub causality: model_description::Causality,
+    pub variability: model_description::Variability,
+    pub initial: Option<model_description::Initial>,
+}
+
+/// Why [`Model::do_step`] did not reach `t + h`.
+#[derive(Debug)]
+pub enum StepError {
+    /// Only part of the step could be computed (`fmi2Discard`); the importer may restore an
+    /// earlier FMU state and retry with a shorter step.
+    Discard(String),
+    /// The step could not be computed at all (`fmi2Error`).
+    Error(String),
+}
+
+/// A log message from the model, passed to the importer's logger by the wrapper.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Message {
+    /// Information (category `logModel`, shown only when that category is enabled).
+    Info(String),
+    /// Something is not quite right, but the computation goes on: the call returns
+    /// `fmi2Warning` (category `logStatusWarning`, always shown).
+    Warning(String),
+}
+
+/// A model the wrapper can export. All methods are plain safe Rust; the wrapper has checked
+/// the state, the value reference and the permission to set before calling any of them.
+pub trait Model: Clone + Send + 'static {
+    /// Must equal the `guid` attribute of the FMU's `modelDescription.xml`.
+    fn guid() -> &'static str;
+    /// The model with its default values, not yet initialised (also used by `fmi2Reset`).
+    fn new(resources: Option<PathBuf>) -> Self;
+    /// Causality/variability/initial of a variable, `None` if `vr` is no variable of type `ty`.
+    fn var_info(vr: u32, ty: VarType) -> Option<VarInfo>;
+    fn get_real(&mut self, vr: u32) -> Result<f64, String>;
+    /// Never called with a non-finite value: the wrapper rejects those.
+    fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String>;
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String>;
+    fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), String>;
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String>;
+    fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), String>;
+    fn get_string(&mut self, vr: u32) -> Result<String, String>;
+    fn set_string(&mut self, vr: u32, v: &str) -> Result<(), String>;
+    fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>, tolerance: Option<f64>) -> Result<(), String>;
+    fn enter_initialization(&mut self) -> Result<(), String>;
+    /// The heavy work (control design, loading the record) happens here.
+    fn exit_initialization(&mut self) -> Result<Vec<Message>, String>;
+    /// Advance from `t` (the importer's current communication point) to `t + h`.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<Vec<Message>, StepError>;
+    /// The model's own time: after an `fmi2Discard`, where the step stopped.
+    fn time(&self) -> f64;
+    /// Append the model's state to `out`, in any format `deserialize` reads back.
+    fn serialize(&self, out: &mut Vec<u8>);
+    /// Rebuild a model from exactly the bytes `serialize` wrote; an error for anything else.
+    fn deserialize(bytes: &[u8], resources: Option<PathBuf>) -> Result<Self, String>;
+}

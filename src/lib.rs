@@ -1,0 +1,20 @@
+//! # dlst — double-layer shaking table model
+//!
+//! A Rust implementation of the double-layer shaking table (DLST) and of a conventional
+//! electrohydraulic shaking table (EHST) of Pan, Guo, Kang, Wang & Han (2022), following the
+//! project's agreed model `MODEL.md` (referred to as "MODEL.md §n" in the docs).
+//!
+//! Layers, from the input to the output (see `docs/ARCHITECTURE.md`):
+//! records → signals → control design → plant → metrics.
+//! The physics layers know nothing about FMI.
+
+pub mod records;
+pub mod synthetic;
+pub mod signal;
+pub mod params;
+pub mod design;
+pub mod plant;
+pub mod lti;
+pub mod sim;
+pub mod metrics;
+pub mod case;

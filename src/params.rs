@@ -1,0 +1,268 @@
+//! Physical and control parameters of the tables (MODEL.md §1, §2, §3, §7).
+//!
+//! Every field is an FMU parameter; the defaults are the reconstruction of the paper's Table 1
+//! given in MODEL.md §7. Validation lives here so that the design, the plant and the FMI layer all
+//! reject the same non-physical values with the same message.
+
+use std::fmt;
+
+/// Which table is modelled (MODEL.md §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// Conventional single electrohydraulic shaking table of mass `m1 + m2`.
+    Ehst = 1,
+    /// Double-layer table: lower table `m1`, upper table plus specimen `m2` on an isolation layer.
+    Dlst = 2,
+}
+
+/// How the two DLST loops share the reference (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// Lower tracks `a_low`; upper tracks the whole `a` with feedback on absolute motion.
+    One = 1,
+    /// Lower tracks `a_low`; upper tracks `a_high` with feedback on motion relative to the lower table.
+    Two = 2,
+}
+
+/// One electrohydraulic servo system: servo valve and actuator (MODEL.md §2).
+#[derive(Clone, Debug, PartialEq)]
+#[allow(non_snake_case)] // A, Vt, Kce, … are the symbols a hydraulics engineer reads.
+pub struct Servo {
+    /// Piston area `A` (m²).
+    pub A: f64,
+    /// Total chamber volume `Vt` (m³).
+    pub Vt: f64,
+    /// Total flow-pressure coefficient `Kce` (m³/(s·Pa)).
+    pub Kce: f64,
+    /// Flow gain at full opening `Kq` (m³/s).
+    pub Kq: f64,
+    /// Valve gain `Kv` (command → normalised spool opening).
+    pub Kv: f64,
+    /// Valve natural frequency `fv` (Hz).
+    pub fv: f64,
+    /// Valve damping ratio `ζv`.
+    pub zeta_v: f64,
+    /// Actuator stroke, ± (m).
+    pub stroke: f64,
+    /// Supply pressure `Ps` (Pa).
+    pub Ps: f64,
+}
+
+impl Servo {
+    /// Lower (long-stroke) and EHST servo system of MODEL.md §7.
+    pub fn lower_default() -> Self {
+        Servo { A: 0.02, Vt: 0.012, Kce: 4e-11, Kq: 0.0182, Kv: 1.0, fv: 100.0, zeta_v: 0.7, stroke: 0.25, Ps: 21e6 }
+    }
+
+    /// Upper (short-stroke) servo system of MODEL.md §7.
+    pub fn upper_default() -> Self {
+        Servo { A: 0.01, Vt: 0.001, Kce: 1e-11, Kq: 0.00182, Kv: 1.0, fv: 200.0, zeta_v: 0.7, stroke: 0.025, Ps: 21e6 }
+    }
+
+    /// Valve natural frequency `ωv = 2π·fv` (rad/s).
+    pub fn omega_v(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.fv
+    }
+
+    fn validate(&self, prefix: &'static str) -> Result<(), ParamError> {
+        positive(prefix, "A", self.A)?;
+        positive(prefix, "Vt", self.Vt)?;
+        non_negative(prefix, "Kce", self.Kce)?;
+        positive(prefix, "Kq", self.Kq)?;
+        positive(prefix, "Kv", self.Kv)?;
+        positive(prefix, "fv", self.fv)?;
+        positive(prefix, "zeta_v", self.zeta_v)?;
+        positive(prefix, "stroke", self.stroke)?;
+        positive(prefix, "Ps", self.Ps)
+    }
+}
+
+/// Isolation layer between the tables (MODEL.md §1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Isolation {
+    /// Stiffness `k_iso` (N/m).
+    pub k: f64,
+    /// Damping ratio `ζ_iso`, with `c_iso = 2·ζ_iso·sqrt(k_iso·m2)`.
+    pub zeta: f64,
+}
+
+/// Three-variable-control design targets and signal generator (MODEL.md §3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tvc {
+    /// Dominant closed-loop pole pair `ωa` (rad/s).
+    pub omega_a: f64,
+    /// Damping of the dominant pair `ζa`.
+    pub zeta_a: f64,
+    /// Damping of the second pair `ζb` (its frequency `ωb` follows from the plant).
+    pub zeta_b: f64,
+    /// Signal-generator corner frequency `f0` (Hz), `dsg = (2π·f0)²`.
+    pub f0: f64,
+    /// Signal-generator damping `ζ0`, `vsg = 2·ζ0·2π·f0`.
+    pub zeta0: f64,
+}
+
+impl Tvc {
+    /// Signal-generator coefficients `(vsg, dsg)` of `d_r = a_in / (s² + vsg·s + dsg)`.
+    pub fn signal_generator(&self) -> (f64, f64) {
+        let omega0 = 2.0 * std::f64::consts::PI * self.f0;
+        (2.0 * self.zeta0 * omega0, omega0 * omega0)
+    }
+}
+
+/// Everything that defines the plant and its controllers (MODEL.md §7 defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    pub layout: Layout,
+    pub strategy: Strategy,
+    /// Strategy 1 upper feedforward on the relative reference (MODEL.md §5).
+    pub base_compensation: bool,
+    /// Lower table mass (kg).
+    pub m1: f64,
+    /// Upper table plus rigid specimen mass (kg).
+    pub m2: f64,
+    pub isolation: Isolation,
+    /// Oil bulk modulus `βe` (Pa).
+    pub beta_e: f64,
+    /// Lower (and EHST) servo system.
+    pub lower: Servo,
+    /// Upper servo system (DLST only).
+    pub upper: Servo,
+    pub tvc: Tvc,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            layout: Layout::Dlst,
+            strategy: Strategy::One,
+            base_compensation: true,
+            m1: 10_000.0,
+            m2: 10_000.0,
+            isolation: Isolation { k: 1.33e7, zeta: 0.05 },
+            beta_e: 7e8,
+            lower: Servo::lower_default(),
+            upper: Servo::upper_default(),
+            tvc: Tvc { omega_a: 50.0, zeta_a: 0.5, zeta_b: 0.5, f0: 0.1, zeta0: 0.707 },
+        }
+    }
+}
+
+impl Params {
+    /// Isolation damping coefficient `c_iso = 2·ζ_iso·sqrt(k_iso·m2)` (N·s/m).
+    pub fn c_iso(&self) -> f64 {
+        2.0 * self.isolation.zeta * (self.isolation.k * self.m2).sqrt()
+    }
+
+    /// Isolation period `T_iso = 2π·sqrt(m2/k_iso)` (s), a derived value.
+    pub fn isolation_period(&self) -> f64 {
+        2.0 * std::f64::consts::PI * (self.m2 / self.isolation.k).sqrt()
+    }
+
+    /// Rejects non-physical values: non-positive masses, areas, volumes, frequencies; damping
+    /// ratios out of range; NaN or infinity anywhere.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("", "m1", self.m1)?;
+        positive("", "m2", self.m2)?;
+        positive("", "beta_e", self.beta_e)?;
+        positive("isolation.", "k", self.isolation.k)?;
+        non_negative("isolation.", "zeta", self.isolation.zeta)?;
+        self.lower.validate("lower.")?;
+        self.upper.validate("upper.")?;
+        positive("tvc.", "omega_a", self.tvc.omega_a)?;
+        positive("tvc.", "zeta_a", self.tvc.zeta_a)?;
+        positive("tvc.", "zeta_b", self.tvc.zeta_b)?;
+        positive("tvc.", "f0", self.tvc.f0)?;
+        positive("tvc.", "zeta0", self.tvc.zeta0)?;
+        for (prefix, name, zeta) in [
+            ("lower.", "zeta_v", self.lower.zeta_v),
+            ("upper.", "zeta_v", self.upper.zeta_v),
+            ("isolation.", "zeta", self.isolation.zeta),
+            ("tvc.", "zeta_a", self.tvc.zeta_a),
+            ("tvc.", "zeta_b", self.tvc.zeta_b),
+            ("tvc.", "zeta0", self.tvc.zeta0),
+        ] {
+            if zeta > MAX_DAMPING {
+                return Err(ParamError::new(prefix, name, zeta, "is a damping ratio above 10"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Damping ratios above this are treated as typing errors rather than physics.
+const MAX_DAMPING: f64 = 10.0;
+
+/// A parameter that cannot describe a physical table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// FMU-style name of the parameter, e.g. `lower.A`.
+    pub name: String,
+    pub value: f64,
+    pub reason: &'static str,
+}
+
+impl ParamError {
+    fn new(prefix: &str, name: &str, value: f64, reason: &'static str) -> Self {
+        ParamError { name: format!("{prefix}{name}"), value, reason }
+    }
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "parameter {} = {} {}", self.name, self.value, self.reason)
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
+    if !value.is_finite() {
+        Err(ParamError::new(prefix, name, value, "is not a finite number"))
+    } else if value <= 0.0 {
+        Err(ParamError::new(prefix, name, value, "must be positive"))
+    } else {
+        Ok(())
+    }
+}
+
+fn non_negative(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
+    if !value.is_finite() {
+        Err(ParamError::new(prefix, name, value, "is not a finite number"))
+    } else if value < 0.0 {
+        Err(ParamError::new(prefix, name, value, "must not be negative"))
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_derived_values_match_model_md() {
+        let p = Params::default();
+        p.validate().unwrap();
+        // T_iso = 2π·sqrt(1e4 / 1.33e7) ≈ 0.1723 s.
+        assert!((p.isolation_period() - 0.172_29).abs() < 1e-4);
+        assert!((p.c_iso() - 2.0 * 0.05 * (1.33e7f64 * 1e4).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_physical_values_are_named() {
+        let mut p = Params::default();
+        p.m2 = -5.0;
+        assert_eq!(p.validate().unwrap_err().name, "m2");
+        let mut p = Params::default();
+        p.upper.Vt = f64::NAN;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.name, "upper.Vt");
+        assert!(e.to_string().contains("finite"));
+        let mut p = Params::default();
+        p.tvc.zeta_b = 50.0;
+        assert_eq!(p.validate().unwrap_err().name, "tvc.zeta_b");
+        let mut p = Params::default();
+        p.lower.Kce = -1e-11;
+        assert_eq!(p.validate().unwrap_err().name, "lower.Kce");
+    }
+}

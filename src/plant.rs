@@ -1,0 +1,368 @@
+//! The closed loop: servo-hydraulics, tables, isolation layer, signal generators and TVC control
+//! laws (MODEL.md §1, §2, §3, §5), written once as readable equations in [`ClosedLoop::eval`].
+//!
+//! The whole loop is linear, so the state-space matrices are obtained from `eval` itself by
+//! probing it with unit vectors ([`ClosedLoop::linear_system`]); nothing is assembled by hand
+//! twice, and what is simulated is exactly what the eigenvalues describe.
+
+use crate::design::{Design, Gains};
+use crate::lti::LinearSystem;
+use crate::params::{Layout, Params, Servo, Strategy};
+use crate::signal::BUTTERWORTH4_ZETA;
+
+/// States of the closed loop. The EHST uses the lower ones only; the streaming split filter
+/// states exist only when the reference is streamed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum State {
+    /// Lower (or EHST) spool opening and its rate.
+    Xv1,
+    Xvd1,
+    /// Lower load pressure (Pa).
+    Pl1,
+    /// Lower (or EHST) table displacement and velocity.
+    U1,
+    V1,
+    /// Lower signal generator: reference displacement and velocity.
+    Dr1,
+    Vr1,
+    Xv2,
+    Xvd2,
+    Pl2,
+    U2,
+    V2,
+    Dr2,
+    Vr2,
+    /// 4th-order Butterworth low-pass of the streaming split (two sections).
+    Lp1,
+    Lpd1,
+    Lp2,
+    Lpd2,
+}
+
+/// Number of possible states.
+pub const NX: usize = 18;
+
+/// Inputs of the closed loop; the reference parts are interpolated over a step, the others held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum Input {
+    /// Record mode: low part of the reference (m/s²).
+    ALow,
+    /// Record mode: high part of the reference (m/s²).
+    AHigh,
+    /// External specimen force on the specimen-carrying table (N).
+    FExt,
+    /// Streaming mode: reference acceleration (m/s²).
+    AIn,
+}
+
+/// Number of inputs.
+pub const NW: usize = 4;
+
+/// Which inputs are first-order-hold (linearly interpolated) over a step.
+pub const FIRST_ORDER_HOLD: [bool; NW] = [true, true, false, false];
+
+/// Outputs, in the order of [`OUTPUT_NAMES`] (INTERFACE.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum Output {
+    TableU,
+    TableV,
+    TableA,
+    RefA,
+    RefALow,
+    RefAHigh,
+    LowerU,
+    LowerV,
+    LowerA,
+    UpperU,
+    UpperV,
+    UpperA,
+    RelativeU,
+    LowerF,
+    UpperF,
+    LowerXv,
+    UpperXv,
+    LowerPl,
+    UpperPl,
+    LowerI,
+    UpperI,
+    LowerQ,
+    UpperQ,
+}
+
+/// Number of outputs.
+pub const NY: usize = 23;
+
+/// Every output in order.
+pub const OUTPUTS: [Output; NY] = {
+    use Output::*;
+    [
+        TableU, TableV, TableA, RefA, RefALow, RefAHigh, LowerU, LowerV, LowerA, UpperU, UpperV, UpperA, RelativeU,
+        LowerF, UpperF, LowerXv, UpperXv, LowerPl, UpperPl, LowerI, UpperI, LowerQ, UpperQ,
+    ]
+};
+
+/// Public names of the outputs (INTERFACE.md), indexed by [`Output`].
+pub const OUTPUT_NAMES: [&str; NY] = [
+    "table.u", "table.v", "table.a", "ref.a", "ref.a_low", "ref.a_high", "lower.u", "lower.v", "lower.a", "upper.u",
+    "upper.v", "upper.a", "relative.u", "lower.F", "upper.F", "lower.xv", "upper.xv", "lower.PL", "upper.PL",
+    "lower.I", "upper.I", "lower.Q", "upper.Q",
+];
+
+/// One servo system as the plant sees it.
+#[derive(Clone, Debug, PartialEq)]
+struct Hydraulics {
+    servo: Servo,
+    /// `4·βe/Vt` (Pa/m³).
+    stiffness: f64,
+}
+
+impl Hydraulics {
+    fn new(servo: &Servo, beta_e: f64) -> Self {
+        Hydraulics { servo: servo.clone(), stiffness: 4.0 * beta_e / servo.Vt }
+    }
+
+    /// Valve, flow and continuity (MODEL.md §2): returns `(xv'', PL', QL)` for command `i` and
+    /// piston velocity relative to the cylinder `y_rate`.
+    fn rates(&self, xv: f64, xvd: f64, pl: f64, i: f64, y_rate: f64) -> (f64, f64, f64) {
+        let s = &self.servo;
+        let wv = s.omega_v();
+        let xvdd = wv * wv * (s.Kv * i - xv) - 2.0 * s.zeta_v * wv * xvd;
+        let q = s.Kq * xv - s.Kce * pl;
+        (xvdd, self.stiffness * (q - s.A * y_rate), q)
+    }
+}
+
+/// Signal generator `d_r = a / (s² + vsg·s + dsg)` (MODEL.md §3): returns `(d_r', v_r', a_r)`.
+fn signal_generator(vsg: f64, dsg: f64, d: f64, v: f64, a: f64) -> (f64, f64, f64) {
+    let a_r = a - vsg * v - dsg * d;
+    (v, a_r, a_r)
+}
+
+/// TVC law `I = Kff·(d_r, v_r, a_r) − Kfb·(y, y', y'')` (MODEL.md §3).
+fn tvc(g: &Gains, reference: [f64; 3], measured: [f64; 3]) -> f64 {
+    g.Kdff * reference[0] + g.Kvff * reference[1] + g.Kaff * reference[2]
+        - (g.Kdfb * measured[0] + g.Kvfb * measured[1] + g.Kafb * measured[2])
+}
+
+/// The closed loop of one parameter set: a plant (masses, hydraulics, isolation) with controllers
+/// whose gains may come from a different design (so a designed controller can be tried on another
+/// plant, e.g. with an added specimen mass).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedLoop {
+    layout: Layout,
+    strategy: Strategy,
+    base_compensation: bool,
+    m1: f64,
+    m2: f64,
+    k_iso: f64,
+    c_iso: f64,
+    lower: Hydraulics,
+    upper: Hydraulics,
+    g_lower: Gains,
+    g_upper: Gains,
+    vsg: f64,
+    dsg: f64,
+    /// Streaming split: corner `2π·f_split` (rad/s) of the causal low-pass, `None` in record mode.
+    stream_omega: Option<f64>,
+}
+
+impl ClosedLoop {
+    /// The loop of plant `p` controlled with `design`'s gains. `stream_split` is `Some(f_split)`
+    /// (Hz) when the reference is streamed through `a_in` and split causally (MODEL.md §4).
+    pub fn new(p: &Params, design: &Design, stream_split: Option<f64>) -> Self {
+        let g_upper = design.upper.as_ref().unwrap_or(&design.lower).gains.clone();
+        let (vsg, dsg) = p.tvc.signal_generator();
+        ClosedLoop {
+            layout: p.layout,
+            strategy: p.strategy,
+            base_compensation: p.base_compensation,
+            m1: p.m1,
+            m2: p.m2,
+            k_iso: p.isolation.k,
+            c_iso: p.c_iso(),
+            lower: Hydraulics::new(&p.lower, p.beta_e),
+            upper: Hydraulics::new(&p.upper, p.beta_e),
+            g_lower: design.lower.gains.clone(),
+            g_upper,
+            vsg,
+            dsg,
+            stream_omega: stream_split.map(|f| 2.0 * std::f64::consts::PI * f),
+        }
+    }
+
+    /// The states this configuration uses, in the order of the state vector.
+    pub fn states(&self) -> Vec<State> {
+        use State::*;
+        let mut s = vec![Xv1, Xvd1, Pl1, U1, V1, Dr1, Vr1];
+        if self.layout == Layout::Dlst {
+            s.extend([Xv2, Xvd2, Pl2, U2, V2, Dr2, Vr2]);
+        }
+        if self.stream_omega.is_some() {
+            s.extend([Lp1, Lpd1, Lp2, Lpd2]);
+        }
+        s
+    }
+
+    /// State derivatives and outputs for state `x` and inputs `w` (all linear).
+    pub fn eval(&self, x: &[f64; NX], w: &[f64; NW]) -> ([f64; NX], [f64; NY]) {
+        use State::*;
+        let mut dx = [0.0; NX];
+        let mut y = [0.0; NY];
+        let f_ext = w[Input::FExt as usize];
+
+        // Reference and its split (MODEL.md §4): the record's parts, or the causal split of a_in.
+        let (a_ref, a_low) = match self.stream_omega {
+            None => (w[Input::ALow as usize] + w[Input::AHigh as usize], w[Input::ALow as usize]),
+            Some(wc) => {
+                let a_in = w[Input::AIn as usize];
+                let [z1, z2] = BUTTERWORTH4_ZETA;
+                dx[Lp1 as usize] = x[Lpd1 as usize];
+                dx[Lpd1 as usize] = wc * wc * (a_in - x[Lp1 as usize]) - 2.0 * z1 * wc * x[Lpd1 as usize];
+                dx[Lp2 as usize] = x[Lpd2 as usize];
+                dx[Lpd2 as usize] = wc * wc * (x[Lp1 as usize] - x[Lp2 as usize]) - 2.0 * z2 * wc * x[Lpd2 as usize];
+                (a_in, x[Lp2 as usize])
+            }
+        };
+        let a_high = match self.stream_omega {
+            None => w[Input::AHigh as usize],
+            Some(_) => a_ref - a_low,
+        };
+
+        // Lower signal generator: the EHST tracks the whole reference, the DLST lower table a_low.
+        let lower_target = if self.layout == Layout::Ehst { a_ref } else { a_low };
+        let (dd1, dv1, ar1) = signal_generator(self.vsg, self.dsg, x[Dr1 as usize], x[Vr1 as usize], lower_target);
+        dx[Dr1 as usize] = dd1;
+        dx[Vr1 as usize] = dv1;
+        let r1 = [x[Dr1 as usize], x[Vr1 as usize], ar1];
+
+        let (u1, v1) = (x[U1 as usize], x[V1 as usize]);
+        let f1 = self.lower.servo.A * x[Pl1 as usize];
+        let (i1, q1);
+        let mut up = [0.0; 3]; // upper u, v, a
+        let (mut f2, mut i2, mut q2) = (0.0, 0.0, 0.0);
+        let a1 = match self.layout {
+            Layout::Ehst => {
+                // (m1 + m2)·a = F1 + F_ext (MODEL.md §1).
+                let a1 = (f1 + f_ext) / (self.m1 + self.m2);
+                i1 = tvc(&self.g_lower, r1, [u1, v1, a1]);
+                let (xvdd, pld, q) =
+                    self.lower.rates(x[Xv1 as usize], x[Xvd1 as usize], x[Pl1 as usize], i1, v1);
+                dx[Xvd1 as usize] = xvdd;
+                dx[Pl1 as usize] = pld;
+                q1 = q;
+                a1
+            }
+            Layout::Dlst => {
+                let (u2, v2) = (x[U2 as usize], x[V2 as usize]);
+                f2 = self.upper.servo.A * x[Pl2 as usize];
+                let f_iso = self.k_iso * (u2 - u1) + self.c_iso * (v2 - v1);
+                // m1·a1 = F1 − F2 + F_iso ; m2·a2 = F2 − F_iso + F_ext (MODEL.md §1).
+                let a1 = (f1 - f2 + f_iso) / self.m1;
+                let a2 = (f2 - f_iso + f_ext) / self.m2;
+                i1 = tvc(&self.g_lower, r1, [u1, v1, a1]);
+
+                let upper_target = match self.strategy {
+                    Strategy::One => a_ref,
+                    Strategy::Two => a_high,
+                };
+                let (dd2, dv2, ar2) =
+                    signal_generator(self.vsg, self.dsg, x[Dr2 as usize], x[Vr2 as usize], upper_target);
+                dx[Dr2 as usize] = dd2;
+                dx[Vr2 as usize] = dv2;
+                let r2 = [x[Dr2 as usize], x[Vr2 as usize], ar2];
+                let g = &self.g_upper;
+                i2 = match (self.strategy, self.base_compensation) {
+                    // MODEL.md §5: feedback on absolute motion, feedforward excess on the reference
+                    // relative to the moving lower table.
+                    (Strategy::One, true) => {
+                        g.Kdfb * (r2[0] - u2) + g.Kvfb * (r2[1] - v2) + g.Kafb * (r2[2] - a2)
+                            + (g.Kdff - g.Kdfb) * r2[0]
+                            + (g.Kvff - g.Kvfb) * (r2[1] - v1)
+                            + (g.Kaff - g.Kafb) * (r2[2] - a1)
+                    }
+                    (Strategy::One, false) => tvc(g, r2, [u2, v2, a2]),
+                    (Strategy::Two, _) => tvc(g, r2, [u2 - u1, v2 - v1, a2 - a1]),
+                };
+                let (xvdd1, pld1, qa) =
+                    self.lower.rates(x[Xv1 as usize], x[Xvd1 as usize], x[Pl1 as usize], i1, v1);
+                dx[Xvd1 as usize] = xvdd1;
+                dx[Pl1 as usize] = pld1;
+                q1 = qa;
+                let (xvdd2, pld2, qb) =
+                    self.upper.rates(x[Xv2 as usize], x[Xvd2 as usize], x[Pl2 as usize], i2, v2 - v1);
+                dx[Xv2 as usize] = x[Xvd2 as usize];
+                dx[Xvd2 as usize] = xvdd2;
+                dx[Pl2 as usize] = pld2;
+                dx[U2 as usize] = v2;
+                dx[V2 as usize] = a2;
+                q2 = qb;
+                up = [u2, v2, a2];
+                a1
+            }
+        };
+        dx[Xv1 as usize] = x[Xvd1 as usize];
+        dx[U1 as usize] = v1;
+        dx[V1 as usize] = a1;
+
+        let table = if self.layout == Layout::Dlst { up } else { [u1, v1, a1] };
+        let outputs = [
+            (Output::TableU, table[0]),
+            (Output::TableV, table[1]),
+            (Output::TableA, table[2]),
+            (Output::RefA, a_ref),
+            (Output::RefALow, a_low),
+            (Output::RefAHigh, a_high),
+            (Output::LowerU, u1),
+            (Output::LowerV, v1),
+            (Output::LowerA, a1),
+            (Output::UpperU, up[0]),
+            (Output::UpperV, up[1]),
+            (Output::UpperA, up[2]),
+            (Output::RelativeU, if self.layout == Layout::Dlst { up[0] - u1 } else { 0.0 }),
+            (Output::LowerF, f1),
+            (Output::UpperF, f2),
+            (Output::LowerXv, x[Xv1 as usize]),
+            (Output::UpperXv, x[Xv2 as usize]),
+            (Output::LowerPl, x[Pl1 as usize]),
+            (Output::UpperPl, x[Pl2 as usize]),
+            (Output::LowerI, i1),
+            (Output::UpperI, i2),
+            (Output::LowerQ, q1),
+            (Output::UpperQ, q2),
+        ];
+        for (o, v) in outputs {
+            y[o as usize] = v;
+        }
+        (dx, y)
+    }
+
+    /// The state-space form `x' = A·x + B·w`, `y = C·x + D·w` over [`Self::states`], obtained by
+    /// evaluating [`Self::eval`] on unit states and unit inputs (exact because `eval` is linear).
+    pub fn linear_system(&self) -> LinearSystem {
+        let states = self.states();
+        let n = states.len();
+        let mut sys = LinearSystem::zeros(n, NW, NY);
+        for (j, &s) in states.iter().enumerate() {
+            let mut x = [0.0; NX];
+            x[s as usize] = 1.0;
+            let (dx, y) = self.eval(&x, &[0.0; NW]);
+            for (i, &si) in states.iter().enumerate() {
+                sys.a[(i, j)] = dx[si as usize];
+            }
+            sys.c.column_mut(j).copy_from_slice(&y);
+        }
+        for j in 0..NW {
+            let mut w = [0.0; NW];
+            w[j] = 1.0;
+            let (dx, y) = self.eval(&[0.0; NX], &w);
+            for (i, &si) in states.iter().enumerate() {
+                sys.b[(i, j)] = dx[si as usize];
+            }
+            sys.d.column_mut(j).copy_from_slice(&y);
+        }
+        sys
+    }
+}
