@@ -309,7 +309,7 @@ mod tests {
 
     #[test]
     fn zeta_b_away_from_one_half_uses_the_quadratic() {
-        for zeta_b in [0.3, 0.45, 0.55, 0.7] {
+        for zeta_b in [0.3, 0.45, 0.55, 0.6] {
             let mut p = Params::default();
             p.tvc.zeta_b = zeta_b;
             let d = design(&p).unwrap().lower;
@@ -321,5 +321,9 @@ mod tests {
             let r = d.omega_v.powi(2) + d.omega_h.powi(2) + a1 * b1;
             assert!(rel(t[3], r) < 1e-12);
         }
+        // Above ζb ≈ 0.62 the s³ equation has no real root for the default lower table.
+        let mut p = Params::default();
+        p.tvc.zeta_b = 0.7;
+        assert!(matches!(design(&p), Err(DesignError::Infeasible { .. })));
     }
 }

@@ -70,7 +70,11 @@ impl LinearSystem {
                 aug[(n + j, n + m + j)] = 1.0;
             }
         }
-        let e = aug.exp();
+        // Balancing first (exp(D⁻¹MD) = D⁻¹·exp(M)·D) keeps the Padé approximant accurate for a
+        // matrix whose entries span fifteen orders of magnitude (Pa per unit spool opening …).
+        let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut aug);
+        let mut e = aug.exp();
+        nalgebra::linalg::balancing::unbalance(&mut e, &d);
         Discrete {
             h,
             phi: e.view((0, 0), (n, n)).into_owned(),

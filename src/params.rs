@@ -250,8 +250,7 @@ mod tests {
 
     #[test]
     fn non_physical_values_are_named() {
-        let mut p = Params::default();
-        p.m2 = -5.0;
+        let p = Params { m2: -5.0, ..Default::default() };
         assert_eq!(p.validate().unwrap_err().name, "m2");
         let mut p = Params::default();
         p.upper.Vt = f64::NAN;

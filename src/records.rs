@@ -215,38 +215,24 @@ pub fn parse_columns(text: &str, name: &str, dt: Option<f64>) -> Result<Record, 
         if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with('%') {
             continue;
         }
-        let fields: Vec<&str> = trimmed
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|f| !f.is_empty())
-            .collect();
-        let parsed: Vec<Option<f64>> = fields.iter().map(|f| f.parse::<f64>().ok()).collect();
-        let bad = parsed.iter().position(Option::is_none);
-        if header_allowed {
-            header_allowed = false;
-            if bad.is_some() {
-                continue; // the one optional header line, e.g. "time,accel"
+        let (values, n) = match numbers(trimmed) {
+            Ok(numbers) => numbers,
+            // The one optional header line, e.g. "time,accel".
+            Err((_, NON_NUMERIC)) if header_allowed => {
+                header_allowed = false;
+                continue;
             }
-        }
-        if let Some(j) = bad {
-            return Err(err(
-                Some(lineno),
-                format!("non-numeric value \"{}\"", fields[j]),
-            ));
-        }
-        let values: Vec<f64> = parsed.into_iter().flatten().collect();
-        if let Some(j) = values.iter().position(|v| !v.is_finite()) {
-            return Err(err(
-                Some(lineno),
-                format!("non-finite value \"{}\"", fields[j]),
-            ));
-        }
-        let (first_line, ncols) = *layout.get_or_insert((lineno, values.len()));
-        if values.len() != ncols {
+            Err((token, what)) => {
+                return Err(err(Some(lineno), format!("{what} value \"{token}\"")));
+            }
+        };
+        header_allowed = false;
+        let (first_line, ncols) = *layout.get_or_insert((lineno, n));
+        if n != ncols {
             return Err(err(
                 Some(lineno),
                 format!(
-                    "mixed column counts: this line has {} columns, line {first_line} has {ncols}",
-                    values.len()
+                    "mixed column counts: this line has {n} columns, line {first_line} has {ncols}"
                 ),
             ));
         }
@@ -276,7 +262,7 @@ pub fn parse_columns(text: &str, name: &str, dt: Option<f64>) -> Result<Record, 
             times.push(t);
             time_lines.push(lineno as u32);
         }
-        accel.push(*values.last().unwrap_or(&0.0));
+        accel.push(values[ncols - 1]);
     }
 
     if accel.len() < 2 {
@@ -295,6 +281,27 @@ pub fn parse_columns(text: &str, name: &str, dt: Option<f64>) -> Result<Record, 
         accel,
         name: name.to_string(),
     })
+}
+
+const NON_NUMERIC: &str = "non-numeric";
+
+/// The numbers on a column-text line: the first two, and how many there are. Otherwise the
+/// first bad token and what is wrong with it. Allocation-free, since it runs once per sample.
+fn numbers(line: &str) -> Result<([f64; 2], usize), (&str, &'static str)> {
+    let mut values = [0.0; 2];
+    let mut n = 0;
+    let fields = line.split(|c: char| c == ',' || c == ';' || c.is_whitespace());
+    for field in fields.filter(|f| !f.is_empty()) {
+        let v: f64 = field.parse().map_err(|_| (field, NON_NUMERIC))?;
+        if !v.is_finite() {
+            return Err((field, "non-finite"));
+        }
+        if n < 2 {
+            values[n] = v;
+        }
+        n += 1;
+    }
+    Ok((values, n))
 }
 
 /// Mean step of strictly increasing times (at least 2), checked to be uniform (1e-6 relative)
@@ -371,12 +378,10 @@ fn value_after_key<'a>(line: &'a str, key: &str) -> Option<&'a str> {
             .chars()
             .next_back()
             .is_none_or(|c| !c.is_ascii_alphanumeric());
-        let Some(after_eq) = upper[from..].trim_start().strip_prefix('=') else {
+        let after_eq = upper[from..].trim_start().strip_prefix('=');
+        let Some(after_eq) = after_eq.filter(|_| word_start) else {
             continue;
         };
-        if !word_start {
-            continue;
-        }
         let offset = line.len() - after_eq.len();
         let value = line[offset..].trim_start();
         let end = value

@@ -25,9 +25,11 @@ pub enum Excitation {
 /// `t_end − t` must not defeat the cache, and the state error it causes is below 10⁻¹².
 const STEP_MATCH: f64 = 1e-12;
 
-/// Sample-time boundaries closer than this fraction of `dt` to a step's end are not cut, which
-/// avoids round-off slivers; the reference changes by at most 10⁻⁹ of a sample step there.
-const BOUNDARY_SNAP: f64 = 1e-9;
+/// Sample-time boundaries closer than this fraction of `dt` to a step's start or end are not cut:
+/// a master that accumulates `t += h` drifts from the exact grid by ~10⁻¹⁰ s over a long run, and
+/// cutting there would make round-off slivers (each a new matrix exponential). Not cutting moves
+/// the kink of the piecewise-linear reference by at most 10⁻⁶ of a sample step.
+const BOUNDARY_SNAP: f64 = 1e-6;
 
 /// How many step lengths keep their discretisation (a run with aligned steps uses one or two).
 const CACHE_SIZE: usize = 8;

@@ -156,7 +156,8 @@ fn zoh_ground_filter(
     zf: f64,
     dt: f64,
 ) -> (Matrix4<f64>, Vector4<f64>, Vector4<f64>) {
-    // a_KT = −ω_g² x_g − 2ζ_g ω_g ẋ_g drives the high-pass oscillator; output a = a_KT + ω_f² x_f + 2ζ_f ω_f ẋ_f.
+    // a_KT = −ω_g² x_g − 2ζ_g ω_g ẋ_g drives the high-pass oscillator as a base acceleration;
+    // the output is a = a_KT + ω_f² x_f + 2ζ_f ω_f ẋ_f = H_CP·a_KT.
     let c = Vector4::new(-wg * wg, -2.0 * zg * wg, wf * wf, 2.0 * zf * wf);
     #[rustfmt::skip]
     let m = SMatrix::<f64, 5, 5>::from_row_slice(&[
@@ -487,6 +488,15 @@ mod tests {
             c,
             Vector4::new(-w * w, -2.0 * z * w, wf * wf, 2.0 * zf * wf)
         );
+    }
+
+    #[test]
+    #[should_panic(expected = "dt and omega_g must be > 0")]
+    fn invalid_parameters_panic_with_a_message() {
+        kanai_tajimi(&SyntheticParams {
+            dt: 0.0,
+            ..Default::default()
+        });
     }
 
     #[test]

@@ -1,0 +1,228 @@
+//! Integration tests of `dlst::records`: the five shared PEER records, every malformed-input
+//! error through `read_record` (so each error is checked to name the file), and CSV round trips.
+
+mod common;
+
+use dlst::records::{read_record, Record, RecordError, G, MAX_FILE_BYTES, MAX_SAMPLES};
+use dlst::synthetic::default_record;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fresh, uniquely named directory under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        static COUNT: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNT.fetch_add(1, Ordering::Relaxed);
+        let dir =
+            std::env::temp_dir().join(format!("dlst-records-{}-{tag}-{n}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    }
+
+    fn write(&self, name: &str, content: &str) -> PathBuf {
+        let path = self.0.join(name);
+        std::fs::write(&path, content).unwrap();
+        path
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// NPTS, DT and PGA (g, 4 significant digits) from `../shared/ground_motions/SOURCES.md`.
+const SHARED: [(&str, usize, f64, f64); 5] = [
+    ("IELC180.AT2", 4000, 0.01, 0.3129),
+    ("RSN1106_KOBE_KJM000.AT2", 7500, 0.02, 0.8342),
+    ("RSN15_KERN_TAF021.AT2", 5435, 0.01, 0.1589),
+    ("RSN6_IMPVALL.I_I-ELC180.AT2", 5372, 0.01, 0.2808),
+    ("RSN753_LOMAP_CLS000-hor1.AT2", 7997, 0.005, 0.6447),
+];
+
+#[test]
+fn shared_records_match_sources_md() {
+    for (name, npts, dt, pga_g) in SHARED {
+        let Some(path) = common::motion(name) else {
+            return;
+        };
+        let r = read_record(&path, None).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(r.accel.len(), npts, "{name}");
+        assert!((r.dt - dt).abs() < 1e-12, "{name}: dt {}", r.dt);
+        assert!(
+            (r.pga() / G - pga_g).abs() < 5e-5,
+            "{name}: PGA {} g",
+            r.pga() / G
+        );
+        assert_eq!(r.name, path.display().to_string());
+    }
+}
+
+/// Without the `.AT2` extension the format is recognised from header line 4.
+#[test]
+fn at2_detected_by_content() {
+    let Some(path) = common::motion("RSN753_LOMAP_CLS000-hor1.AT2") else {
+        return;
+    };
+    let text = std::fs::read_to_string(&path).unwrap();
+    let tmp = TempDir::new("content");
+    let copy = tmp.write("corralitos.txt", &text);
+    let a = read_record(&path, None).unwrap();
+    let b = read_record(&copy, Some(0.123)).unwrap(); // dt is ignored for AT2: the header rules
+    assert_eq!((a.dt, &a.accel), (b.dt, &b.accel));
+}
+
+fn expect_err(path: &std::path::Path, dt: Option<f64>) -> RecordError {
+    match read_record(path, dt) {
+        Ok(r) => panic!(
+            "{}: expected an error, got {} samples",
+            path.display(),
+            r.accel.len()
+        ),
+        Err(e) => {
+            assert_eq!(e.file, path.display().to_string(), "{e}");
+            assert!(e.to_string().starts_with(&e.file), "{e}");
+            e
+        }
+    }
+}
+
+const HDR: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nX, 1/1/2000, Y, 0\nACCELERATION TIME SERIES IN UNITS OF G\n";
+
+/// A malformed input: file name, content, dt, expected line, words the message must contain.
+type Case<'a> = (&'a str, String, Option<f64>, Option<usize>, &'a [&'a str]);
+
+#[test]
+fn malformed_inputs_name_file_line_and_problem() {
+    let tmp = TempDir::new("bad");
+    let big = MAX_SAMPLES + 1;
+    let big_text = big.to_string();
+    let huge_words = ["too many samples", big_text.as_str()];
+    #[rustfmt::skip]
+    let cases: Vec<Case> = vec![
+        ("empty.AT2", String::new(), None, None, &["empty"]),
+        ("empty.csv", "\r\n  \n".into(), Some(0.01), None, &["empty"]),
+        ("short.AT2", "PEER\nonly\n".into(), None, None, &["header", "line 4"]),
+        ("nohdr.AT2", format!("{HDR}  .1 .2 .3\n.4\n"), None, Some(4), &["NPTS", "header"]),
+        ("nodt.AT2", format!("{HDR}NPTS= 2\n.1 .2\n"), None, Some(4), &["DT"]),
+        ("npts.AT2", format!("{HDR}NPTS= 2.0, DT= .01\n.1 .2\n"), None, Some(4), &["NPTS", "\"2.0\"", "integer"]),
+        ("npts2.AT2", format!("{HDR}NPTS= -2, DT= .01\n.1 .2\n"), None, Some(4), &["NPTS", "\"-2\""]),
+        ("dt0.AT2", format!("{HDR}NPTS= 2, DT= .000 SEC\n.1 .2\n"), None, Some(4), &["DT", "positive"]),
+        ("dtneg.AT2", format!("{HDR}NPTS= 2, DT= -.01 SEC\n.1 .2\n"), None, Some(4), &["DT", "positive"]),
+        ("dtnan.AT2", format!("{HDR}NPTS= 2, DT= NaN SEC\n.1 .2\n"), None, Some(4), &["DT", "finite"]),
+        ("few.AT2", format!("{HDR}NPTS= 5, DT= .01\n.1 .2 .3\n.4\n"), None, None, &["NPTS = 5", "4 values"]),
+        ("many.AT2", format!("{HDR}NPTS= 3, DT= .01\n.1 .2\n.3\n.4 .5\n"), None, Some(7), &["NPTS = 3", "5 values"]),
+        ("token.AT2", format!("{HDR}NPTS= 3, DT= .01\n.1 .2\n.3O\n"), None, Some(6), &["non-numeric", "\".3O\""]),
+        ("nan.AT2", format!("{HDR}NPTS= 3, DT= .01\n.1 NaN .3\n"), None, Some(5), &["non-finite", "\"NaN\""]),
+        ("huge.AT2", format!("{HDR}NPTS= {big}, DT= .01\n.1 .2\n"), None, Some(4), &huge_words),
+        ("one.AT2", format!("{HDR}NPTS= 1, DT= .01\n.1\n"), None, Some(4), &["fewer than 2"]),
+        ("token.csv", "t,a\n0,1\n0.01,1.5x\n".into(), None, Some(3), &["non-numeric", "\"1.5x\""]),
+        ("inf.csv", "0,1\n0.01,inf\n".into(), None, Some(2), &["non-finite", "\"inf\""]),
+        ("dup.csv", "0,1\n0.01,2\n0.01,3\n".into(), None, Some(3), &["duplicate time"]),
+        ("dec.csv", "0,1\n0.02,2\n0.01,3\n".into(), None, Some(3), &["decreasing time"]),
+        ("gap.csv", "# c\n0,1\n0.01,2\n0.03,3\n0.04,4\n0.05,5\n".into(), None, Some(4), &["non-uniform"]),
+        ("mixed.csv", "0,1\n0.01,2\n3\n".into(), None, Some(3), &["mixed column counts", "line 1"]),
+        ("three.csv", "0,1,2\n0.01,2,3\n".into(), None, Some(1), &["1 or 2 columns", "3"]),
+        ("nodt.txt", "1\n2\n3\n".into(), None, None, &["one-column", "dt"]),
+        ("dt0.txt", "1\n2\n".into(), Some(0.0), None, &["dt = 0", "positive"]),
+        ("dtnan.txt", "1\n2\n".into(), Some(f64::NAN), None, &["dt = NaN"]),
+        ("dtneg.csv", "0,1\n1,2\n".into(), Some(-1.0), None, &["dt = -1"]),
+        ("dtdiff.csv", "0,1\n0.01,2\n0.02,3\n".into(), Some(0.02), None, &["disagrees", "0.02"]),
+        ("single.txt", "% c\n1\n".into(), Some(0.01), None, &["fewer than 2 samples (found 1)"]),
+        ("header_only.csv", "time,accel\n".into(), None, None, &["fewer than 2 samples (found 0)"]),
+    ];
+    for (name, content, dt, line, words) in cases {
+        let path = tmp.write(name, &content);
+        let e = expect_err(&path, dt);
+        assert_eq!(e.line, line, "{name}: {e}");
+        for w in words {
+            assert!(e.message.contains(w), "{name}: message lacks {w:?}: {e}");
+        }
+    }
+}
+
+#[test]
+fn missing_unreadable_and_too_big_files() {
+    let tmp = TempDir::new("io");
+    let e = expect_err(&tmp.0.join("no-such-file.AT2"), None);
+    assert!(e.line.is_none() && e.message.contains("cannot read"), "{e}");
+    let e = expect_err(&tmp.0, None);
+    assert!(e.message.contains("directory"), "{e}");
+    // A sparse file: its size is checked from the metadata, so nothing is read.
+    let path = tmp.0.join("big.csv");
+    std::fs::File::create(&path)
+        .unwrap()
+        .set_len(MAX_FILE_BYTES + 1)
+        .unwrap();
+    let e = expect_err(&path, Some(0.01));
+    assert!(
+        e.message.contains(&(MAX_FILE_BYTES + 1).to_string()) && e.message.contains("limit"),
+        "{e}"
+    );
+}
+
+/// More than MAX_SAMPLES lines of column data are refused at the first extra line.
+#[test]
+fn too_many_column_samples() {
+    let tmp = TempDir::new("many");
+    let path = tmp.write("many.txt", &"0\n".repeat(MAX_SAMPLES + 1));
+    let e = expect_err(&path, Some(0.01));
+    assert_eq!(e.line, Some(MAX_SAMPLES + 1), "{e}");
+    assert!(e.message.contains("too many samples"), "{e}");
+}
+
+fn two_column_csv(r: &Record, sep: &str, eol: &str) -> String {
+    let mut s = format!(
+        "# synthetic record{eol}% written by tests/records.rs{eol}{eol}time_s{sep}accel_m_s2{eol}"
+    );
+    for (k, a) in r.accel.iter().enumerate() {
+        s += &format!("{}{sep}{a}{eol}", k as f64 * r.dt);
+    }
+    s
+}
+
+#[test]
+fn csv_two_column_round_trip() {
+    let r = default_record();
+    let tmp = TempDir::new("csv2");
+    for (i, (sep, eol)) in [(",", "\n"), (";", "\r\n"), ("\t", "\n"), ("   ", "\r\n")]
+        .into_iter()
+        .enumerate()
+    {
+        let path = tmp.write(&format!("rec{i}.csv"), &two_column_csv(&r, sep, eol));
+        let back = read_record(&path, None).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.accel, r.accel, "separator {sep:?}");
+        assert!((back.dt - r.dt).abs() < 1e-12 * r.dt, "dt {}", back.dt);
+        assert_eq!(back.name, path.display().to_string());
+        // A matching dt is accepted too.
+        assert_eq!(read_record(&path, Some(r.dt)).unwrap().accel, r.accel);
+    }
+}
+
+#[test]
+fn csv_one_column_round_trip() {
+    let r = default_record();
+    let tmp = TempDir::new("csv1");
+    for (i, eol) in ["\n", "\r\n"].into_iter().enumerate() {
+        let body: String = r.accel.iter().map(|a| format!("{a}{eol}")).collect();
+        let path = tmp.write(
+            &format!("rec{i}.txt"),
+            &format!("% one column, m/s^2{eol}accel{eol}{body}{eol}"),
+        );
+        let back = read_record(&path, Some(r.dt)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((back.dt, &back.accel), (r.dt, &r.accel));
+    }
+}
+
+/// Times need not start at zero; the first time is the record's start.
+#[test]
+fn csv_time_offset_and_blank_lines() {
+    let tmp = TempDir::new("offset");
+    let path = tmp.write("offset.csv", "\n0.005, 1\n\n0.010, 2\n0.015, 3\n");
+    let r = read_record(&path, None).unwrap();
+    assert_eq!(r.accel, vec![1.0, 2.0, 3.0]);
+    assert!((r.dt - 0.005).abs() < 1e-15);
+}
