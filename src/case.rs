@@ -127,7 +127,7 @@ pub fn run_case(p: &Params, signal: &SignalParams, record: &Record) -> Result<Ca
 pub fn run_designed(p: &Params, design: &Design, reference: Reference) -> Result<CaseResult, CaseError> {
     let n = reference.a.len();
     let dt = reference.dt;
-    let mut sim = Simulation::new(p, design, Excitation::Record(reference.clone()));
+    let mut sim = Simulation::new(p, design, Excitation::Record(reference.clone().into()));
     let eigenvalues = sim.eigenvalues()?;
     if let Some(eigenvalue) = unstable_eigenvalue(&eigenvalues) {
         return Err(CaseError::Unstable { eigenvalue });

@@ -18,3 +18,7 @@ pub mod lti;
 pub mod sim;
 pub mod metrics;
 pub mod case;
+pub mod fmi;
+
+// The FMI 2.0 C entry points of DLST.so, generated once for the DLST model.
+export_fmi2!(crate::fmi::dlst::DlstFmu);

@@ -95,6 +95,13 @@ pub enum Output {
 /// Number of outputs.
 pub const NY: usize = 23;
 
+impl Output {
+    /// Public name (INTERFACE.md).
+    pub fn name(self) -> &'static str {
+        OUTPUT_NAMES[self as usize]
+    }
+}
+
 /// Every output in order.
 pub const OUTPUTS: [Output; NY] = {
     use Output::*;

@@ -11,12 +11,14 @@ use crate::params::Params;
 use crate::plant::{ClosedLoop, Input, Output, FIRST_ORDER_HOLD, NW, NY};
 use crate::signal::Reference;
 use nalgebra::{Complex, DVector};
+use std::sync::Arc;
 
 /// Where the reference comes from (MODEL.md §4).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Excitation {
-    /// A whole record, split by FFT beforehand and linearly interpolated between samples.
-    Record(Reference),
+    /// A whole record, split by FFT beforehand and linearly interpolated between samples
+    /// (shared, so that saving an FMU state does not copy the record).
+    Record(Arc<Reference>),
     /// `a_in` streamed step by step and split causally at `f_split` (Hz).
     Stream { f_split: f64 },
 }

@@ -22,7 +22,7 @@ fn closed_loop_eigenvalues(servo: &Servo, beta_e: f64, d: &LoopDesign, tvc: &Tvc
     };
     let dd = dlst::design::Design { lower: d.clone(), upper: None };
     let reference = dlst::signal::Reference { dt: 0.01, a: vec![0.0; 4], low: vec![0.0; 4], high: vec![0.0; 4] };
-    Simulation::new(&p, &dd, Excitation::Record(reference)).eigenvalues().unwrap()
+    Simulation::new(&p, &dd, Excitation::Record(reference.into())).eigenvalues().unwrap()
 }
 
 /// Checks that `eigenvalues` is the designed poles plus the signal generator's, to `tol`.

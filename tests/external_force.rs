@@ -30,7 +30,7 @@ fn reference() -> Reference {
 /// Table acceleration at the record's sample times when `F_ext = −m_s·a_table` is fed back
 /// every `h` seconds (h divides the sample step).
 fn coupled(p: &Params, reference: &Reference, m_s: f64, h: f64) -> Vec<f64> {
-    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.clone()));
+    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.clone().into()));
     let sub = (reference.dt / h).round() as usize;
     let mut out = vec![sim.output(Output::TableA)];
     for _ in 1..reference.a.len() {

@@ -22,7 +22,7 @@ fn measured_response(p: &Params, f: f64) -> Complex<f64> {
     let accel = (0..n).map(|k| (2.0 * PI * f * k as f64 * DT).sin()).collect();
     let record = Record { dt: DT, accel, name: format!("sine {f} Hz") };
     let reference = Reference::from_record(&record, &SignalParams { pga: 0.0, compression: 1.0, f_split: 15.0 }).unwrap();
-    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference));
+    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.into()));
     let fit_from = n - (2.0 / DT) as usize;
     let (mut ss, mut sc, mut cc, mut ys, mut yc, mut s1, mut c1, mut y1, mut m) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for k in 1..n {
@@ -74,7 +74,7 @@ fn dlst_sines_match_the_coupled_state_space_response() {
         let sys = Simulation::new(
             &p,
             &design(&p).unwrap(),
-            Excitation::Record(Reference { dt: 1.0, a: vec![0.0; 2], low: vec![0.0; 2], high: vec![0.0; 2] }),
+            Excitation::Record(Reference { dt: 1.0, a: vec![0.0; 2], low: vec![0.0; 2], high: vec![0.0; 2] }.into()),
         );
         for f in FREQUENCIES {
             let input = if f <= 15.0 { Input::ALow } else { Input::AHigh };

@@ -49,7 +49,7 @@ fn taft_figures_of_model_md_section_8() {
 
 fn eigenvalue_stable(p: &Params) -> bool {
     let reference = Reference { dt: 0.01, a: vec![0.0; 2], low: vec![0.0; 2], high: vec![0.0; 2] };
-    let sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference));
+    let sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.into()));
     unstable_eigenvalue(&sim.eigenvalues().unwrap()).is_none()
 }
 
@@ -97,7 +97,7 @@ fn kobe_at_0_02_s_runs_stably_without_compression() {
         assert!((peak - 8.0).abs() < 0.8, "peak table acceleration {peak}");
         assert!(r.metrics.e_table < 0.05, "E = {}", r.metrics.e_table);
         // The same run cut into 5 ms steps agrees (large steps are exact, not just stable).
-        let mut fine = Simulation::new(&params, &r.design, Excitation::Record(r.reference.clone()));
+        let mut fine = Simulation::new(&params, &r.design, Excitation::Record(r.reference.clone().into()));
         for (k, want) in a.iter().enumerate().take(2000).skip(1) {
             for _ in 0..4 {
                 fine.advance(0.005);

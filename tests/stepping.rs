@@ -19,7 +19,7 @@ fn taft_or_synthetic() -> Record {
 
 /// Outputs at every `every`-th multiple of `h` over `duration`, advancing in steps of `h`.
 fn run(p: &Params, reference: &Reference, h: f64, every: usize, duration: f64) -> Vec<[f64; NY]> {
-    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.clone()));
+    let mut sim = Simulation::new(p, &design(p).unwrap(), Excitation::Record(reference.clone().into()));
     let steps = (duration / h).round() as usize;
     let mut out = Vec::new();
     for k in 1..=steps {

@@ -12,17 +12,22 @@
 //! - [`uri`]: `fmuResourceLocation` → resources directory.
 //! - [`instance`]: one FMU instance: state, logging, the calls in Rust types.
 //! - [`snapshot`]: FMU states, in memory and serialised.
-//! - [`export`]: the C entry points, generated for the concrete model by [`export_fmi2!`].
+//! - [`export`]: the C entry points, generated for the concrete model by
+//!   [`export_fmi2!`](crate::export_fmi2).
 //!
 //! There is no global mutable state: each instance is reached only through its own
 //! pointer, so instances are independent and may live on different threads.
 
+pub mod dlst;
 pub mod export;
 pub mod instance;
+#[cfg(test)]
+mod mock;
 pub mod snapshot;
 pub mod state;
 pub mod types;
 pub mod uri;
+pub mod variables;
 
 pub use instance::{Instance, LOG_CATEGORIES};
 pub use state::{Func, State};
@@ -73,6 +78,12 @@ pub enum Message {
 
 /// A model the wrapper can export. All methods are plain safe Rust; the wrapper has checked
 /// the state, the value reference and the permission to set before calling any of them.
+///
+/// An `Err` becomes `fmi2Error` with the text in the log. From the getters, setters and
+/// `setup_experiment` it means "refused" and the instance stays in its state, so such a
+/// method should change nothing when it fails; from `enter_initialization`,
+/// `exit_initialization` and `do_step` (and any panic) it means the computation failed
+/// and the instance goes to `Error`.
 pub trait Model: Clone + Send + 'static {
     /// Must equal the `guid` attribute of the FMU's `modelDescription.xml`.
     fn guid() -> &'static str;
@@ -89,7 +100,12 @@ pub trait Model: Clone + Send + 'static {
     fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), String>;
     fn get_string(&mut self, vr: u32) -> Result<String, String>;
     fn set_string(&mut self, vr: u32, v: &str) -> Result<(), String>;
-    fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>, tolerance: Option<f64>) -> Result<(), String>;
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<(), String>;
     fn enter_initialization(&mut self) -> Result<(), String>;
     /// The heavy work (control design, loading the record) happens here.
     fn exit_initialization(&mut self) -> Result<Vec<Message>, String>;

@@ -119,32 +119,41 @@ impl fmt::Display for Func {
 ///
 /// Rows in the standard's order; a numbered cell of the table counts as allowed here (see
 /// the module docs for what the numbers mean and where they are checked).
+#[rustfmt::skip] // one row per function, as in the standard
 pub fn allowed(func: Func, state: State) -> bool {
     use State::*;
     let states: &[State] = match func {
-        Func::SetDebugLogging => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::FreeInstance => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::SetupExperiment | Func::EnterInitializationMode => &[Instantiated],
-        Func::ExitInitializationMode => &[InitializationMode],
-        Func::Terminate => &[StepComplete, StepFailed],
-        Func::Reset => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => {
-            &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]
-        }
-        Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => &[Instantiated, InitializationMode, StepComplete],
-        Func::GetFMUstate => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::SetFMUstate | Func::FreeFMUstate | Func::SerializedFMUstateSize | Func::SerializeFMUstate | Func::DeSerializeFMUstate => {
-            &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]
-        }
+        Func::SetDebugLogging          => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::FreeInstance             => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::SetupExperiment          => &[Instantiated],
+        Func::EnterInitializationMode  => &[Instantiated],
+        Func::ExitInitializationMode   => &[InitializationMode],
+        Func::Terminate                => &[StepComplete, StepFailed],
+        Func::Reset                    => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::GetReal                  => &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::GetInteger               => &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::GetBoolean               => &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::GetString                => &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::SetReal                  => &[Instantiated, InitializationMode, StepComplete],
+        Func::SetInteger               => &[Instantiated, InitializationMode, StepComplete],
+        Func::SetBoolean               => &[Instantiated, InitializationMode, StepComplete],
+        Func::SetString                => &[Instantiated, InitializationMode, StepComplete],
+        Func::GetFMUstate              => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::SetFMUstate              => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::FreeFMUstate             => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::SerializedFMUstateSize   => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::SerializeFMUstate        => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
+        Func::DeSerializeFMUstate      => &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
         Func::GetDirectionalDerivative => &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::SetRealInputDerivatives => &[Instantiated, InitializationMode, StepComplete],
+        Func::SetRealInputDerivatives  => &[Instantiated, InitializationMode, StepComplete],
         Func::GetRealOutputDerivatives => &[StepComplete, StepFailed, StepCanceled, Terminated, Error],
-        Func::DoStep => &[StepComplete],
-        // Allowed only in stepInProgress, which this FMU never enters.
-        Func::CancelStep => &[],
-        Func::GetStatus | Func::GetRealStatus | Func::GetIntegerStatus | Func::GetBooleanStatus | Func::GetStringStatus => {
-            &[StepComplete, StepFailed, Terminated]
-        }
+        Func::DoStep                   => &[StepComplete],
+        Func::CancelStep               => &[], // only in stepInProgress, never entered
+        Func::GetStatus                => &[StepComplete, StepFailed, Terminated],
+        Func::GetRealStatus            => &[StepComplete, StepFailed, Terminated],
+        Func::GetIntegerStatus         => &[StepComplete, StepFailed, Terminated],
+        Func::GetBooleanStatus         => &[StepComplete, StepFailed, Terminated],
+        Func::GetStringStatus          => &[StepComplete, StepFailed, Terminated],
     };
     states.contains(&state)
 }
@@ -157,10 +166,16 @@ pub fn may_set(state: State, info: &VarInfo) -> bool {
     let non_constant = !matches!(info.variability, Variability::Constant);
     let input = matches!(info.causality, Causality::Input);
     match state {
-        State::Instantiated => non_constant && matches!(info.initial, Some(Initial::Exact | Initial::Approx)),
-        State::InitializationMode => non_constant && matches!(info.initial, Some(Initial::Exact)) || input,
+        State::Instantiated => {
+            non_constant && matches!(info.initial, Some(Initial::Exact | Initial::Approx))
+        }
+        State::InitializationMode => {
+            non_constant && matches!(info.initial, Some(Initial::Exact)) || input
+        }
         State::StepComplete => {
-            input || matches!(info.causality, Causality::Parameter) && matches!(info.variability, Variability::Tunable)
+            input
+                || matches!(info.causality, Causality::Parameter)
+                    && matches!(info.variability, Variability::Tunable)
         }
         _ => false,
     }
@@ -184,38 +199,39 @@ mod tests {
     /// `allowed`. Columns: instantiated, Initialization Mode, stepComplete, stepFailed,
     /// stepCanceled, terminated, error, fatal (start/end and stepInProgress left out, see
     /// `State`). 'x' = allowed, a digit = allowed under that footnote, '.' = forbidden.
+    #[rustfmt::skip]
     const STANDARD: &[(Func, &str)] = &[
-        (Func::SetDebugLogging, "xxxxxxx."),
-        (Func::FreeInstance, "xxxxxxx."),
-        (Func::SetupExperiment, "x......."),
-        (Func::EnterInitializationMode, "x......."),
-        (Func::ExitInitializationMode, ".x......"),
-        (Func::Terminate, "..xx...."),
-        (Func::Reset, "xxxxxxx."),
-        (Func::GetReal, ".2x87x7."),
-        (Func::GetInteger, ".2x87x7."),
-        (Func::GetBoolean, ".2x87x7."),
-        (Func::GetString, ".2x87x7."),
-        (Func::SetReal, "136....."),
-        (Func::SetInteger, "136....."),
-        (Func::SetBoolean, "136....."),
-        (Func::SetString, "136....."),
-        (Func::GetFMUstate, "xxx87x7."),
-        (Func::SetFMUstate, "xxxxxxx."),
-        (Func::FreeFMUstate, "xxxxxxx."),
-        (Func::SerializedFMUstateSize, "xxxxxxx."),
-        (Func::SerializeFMUstate, "xxxxxxx."),
-        (Func::DeSerializeFMUstate, "xxxxxxx."),
+        (Func::SetDebugLogging,          "xxxxxxx."),
+        (Func::FreeInstance,             "xxxxxxx."),
+        (Func::SetupExperiment,          "x......."),
+        (Func::EnterInitializationMode,  "x......."),
+        (Func::ExitInitializationMode,   ".x......"),
+        (Func::Terminate,                "..xx...."),
+        (Func::Reset,                    "xxxxxxx."),
+        (Func::GetReal,                  ".2x87x7."),
+        (Func::GetInteger,               ".2x87x7."),
+        (Func::GetBoolean,               ".2x87x7."),
+        (Func::GetString,                ".2x87x7."),
+        (Func::SetReal,                  "136....."),
+        (Func::SetInteger,               "136....."),
+        (Func::SetBoolean,               "136....."),
+        (Func::SetString,                "136....."),
+        (Func::GetFMUstate,              "xxx87x7."),
+        (Func::SetFMUstate,              "xxxxxxx."),
+        (Func::FreeFMUstate,             "xxxxxxx."),
+        (Func::SerializedFMUstateSize,   "xxxxxxx."),
+        (Func::SerializeFMUstate,        "xxxxxxx."),
+        (Func::DeSerializeFMUstate,      "xxxxxxx."),
         (Func::GetDirectionalDerivative, ".xx87x7."),
-        (Func::SetRealInputDerivatives, "xxx....."),
+        (Func::SetRealInputDerivatives,  "xxx....."),
         (Func::GetRealOutputDerivatives, "..x8xx7."),
-        (Func::DoStep, "..x....."),
-        (Func::CancelStep, "........"),
-        (Func::GetStatus, "..xx.x.."),
-        (Func::GetRealStatus, "..xx.x.."),
-        (Func::GetIntegerStatus, "..xx.x.."),
-        (Func::GetBooleanStatus, "..xx.x.."),
-        (Func::GetStringStatus, "..xx.x.."),
+        (Func::DoStep,                   "..x....."),
+        (Func::CancelStep,               "........"),
+        (Func::GetStatus,                "..xx.x.."),
+        (Func::GetRealStatus,            "..xx.x.."),
+        (Func::GetIntegerStatus,         "..xx.x.."),
+        (Func::GetBooleanStatus,         "..xx.x.."),
+        (Func::GetStringStatus,          "..xx.x.."),
     ];
 
     #[test]
@@ -238,7 +254,11 @@ mod tests {
     }
 
     fn var(causality: Causality, variability: Variability, initial: Option<Initial>) -> VarInfo {
-        VarInfo { causality, variability, initial }
+        VarInfo {
+            causality,
+            variability,
+            initial,
+        }
     }
 
     #[test]
@@ -265,10 +285,28 @@ mod tests {
             (&time, false, false, false),
         ];
         for (i, &(v, inst, init, step)) in cases.iter().enumerate() {
-            assert_eq!(may_set(State::Instantiated, v), inst, "case {i} Instantiated");
-            assert_eq!(may_set(State::InitializationMode, v), init, "case {i} InitializationMode");
-            assert_eq!(may_set(State::StepComplete, v), step, "case {i} StepComplete");
-            for s in [State::StepFailed, State::StepCanceled, State::Terminated, State::Error, State::Fatal] {
+            assert_eq!(
+                may_set(State::Instantiated, v),
+                inst,
+                "case {i} Instantiated"
+            );
+            assert_eq!(
+                may_set(State::InitializationMode, v),
+                init,
+                "case {i} InitializationMode"
+            );
+            assert_eq!(
+                may_set(State::StepComplete, v),
+                step,
+                "case {i} StepComplete"
+            );
+            for s in [
+                State::StepFailed,
+                State::StepCanceled,
+                State::Terminated,
+                State::Error,
+                State::Fatal,
+            ] {
                 assert!(!may_set(s, v), "case {i} {s}");
             }
         }

@@ -8,7 +8,7 @@
 //! constants, not Rust enums: the importer passes `fmi2Type` and `fmi2StatusKind` in, and an
 //! out-of-range value in a Rust enum would be undefined behaviour. Their ABI type is
 //! `unsigned int`, what C compilers use for an enum whose constants are all non-negative.
-#![allow(non_camel_case_types, non_upper_case_globals)]
+#![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)] // the C names
 
 use std::ffi::{c_char, c_uint, c_void};
 
@@ -63,11 +63,14 @@ pub type fmi2CallbackLogger = Option<
     ),
 >;
 /// Never called: the FMU declares `canNotUseMemoryManagementFunctions="true"`.
-pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
+pub type fmi2CallbackAllocateMemory =
+    Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 /// Never called, see [`fmi2CallbackAllocateMemory`].
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
 /// Only for asynchronous `fmi2DoStep`, which this FMU does not do: never called.
-pub type fmi2StepFinished = Option<unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status)>;
+pub type fmi2StepFinished = Option<
+    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status),
+>;
 
 /// The callbacks passed to `fmi2Instantiate`. The struct itself is only valid during that
 /// call, so the instance keeps a copy.

@@ -1,0 +1,449 @@
+//! The DLST model behind the FMI wrapper: FMU parameters → [`Config`]; at the end of
+//! initialisation the control design, the record and the simulation are prepared
+//! ([`Prepared`]); each `fmi2DoStep` advances the simulation with the inputs held over the step.
+//!
+//! Inputs are **held** (zero-order hold) over a communication step, from the values set before
+//! `fmi2DoStep`; the record reference is interpolated linearly between its samples (MODEL.md §4)
+//! independently of the communication step.
+
+use super::variables::{by_vr, guid, variables, Access, InputSlot};
+use super::{Message, Model, StepError, VarInfo, VarType};
+use crate::design::{design, Design};
+use crate::params::Params;
+use crate::plant::Output;
+use crate::records::read_record;
+use crate::signal::{Reference, SignalParams};
+use crate::sim::{Excitation, Simulation};
+use model_description::{Causality, Initial, Variability};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+
+/// Name of the file in `resources/` that names a record baked into the FMU by the packager;
+/// when present, its content is the default of `signal.file`.
+pub const BAKED_MOTION_FILE: &str = "default_signal_file.txt";
+
+/// Everything the FMU's parameters set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    pub params: Params,
+    pub signal: SignalParams,
+    /// `signal.source = input`: the reference is streamed through `a_in`.
+    pub stream: bool,
+    /// `signal.file`; "" = built-in synthetic record.
+    pub file: String,
+    /// `signal.dt` for one-column files; 0 = from the file.
+    pub dt: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config { params: Params::default(), signal: SignalParams::default(), stream: false, file: String::new(), dt: 0.0 }
+    }
+}
+
+impl Config {
+    /// The checks that do not need the record: physical parameters and signal ranges.
+    fn validate(&self) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        self.signal.validate().map_err(|e| e.to_string())?;
+        if !(self.dt >= 0.0) {
+            return Err(format!("signal.dt = {} must be ≥ 0 (0 = from the file)", self.dt));
+        }
+        Ok(())
+    }
+}
+
+/// Duration (s, table time) of the built-in record under `c`'s compression: the default
+/// experiment's stop time.
+pub fn builtin_duration(c: &Config) -> f64 {
+    crate::synthetic::default_record().duration() / c.signal.compression
+}
+
+/// What initialisation computes from the parameters.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    pub params: Params,
+    pub design: Design,
+    /// Reference duration in table time (0 when streaming).
+    pub duration: f64,
+    /// Largest real part of the coupled closed-loop eigenvalues (1/s).
+    pub max_real_part: f64,
+    pub sim: Simulation,
+}
+
+/// Resolves `signal.file`: absolute paths as they are; relative ones in the FMU's resources
+/// first, then from the working directory.
+fn resolve(file: &str, resources: Option<&Path>) -> PathBuf {
+    let path = Path::new(file);
+    if path.is_absolute() {
+        return path.to_path_buf();
+    }
+    match resources.map(|r| r.join(path)) {
+        Some(p) if p.exists() => p,
+        _ => path.to_path_buf(),
+    }
+}
+
+fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
+    c.validate()?;
+    let design = design(&c.params).map_err(|e| e.to_string())?;
+    let (excitation, duration) = if c.stream {
+        (Excitation::Stream { f_split: c.signal.f_split }, 0.0)
+    } else {
+        let record = if c.file.is_empty() {
+            crate::synthetic::default_record()
+        } else {
+            let dt = (c.dt > 0.0).then_some(c.dt);
+            read_record(&resolve(&c.file, resources), dt).map_err(|e| format!("signal.file: {e}"))?
+        };
+        let reference = Reference::from_record(&record, &c.signal).map_err(|e| e.to_string())?;
+        let duration = reference.duration();
+        (Excitation::Record(Arc::new(reference)), duration)
+    };
+    let sim = Simulation::new(&c.params, &design, excitation);
+    let max_real_part = sim
+        .eigenvalues()
+        .map_err(|e| e.to_string())?
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
+    Ok(Prepared { params: c.params.clone(), design, duration, max_real_part, sim })
+}
+
+/// Responses beyond this many strokes (or supply pressures) are not physical: the watchdog stops.
+const WATCHDOG_FACTOR: f64 = 100.0;
+
+/// The FMU model.
+#[derive(Clone, Debug)]
+pub struct DlstFmu {
+    config: Config,
+    resources: Option<PathBuf>,
+    prepared: Option<Prepared>,
+    /// Start time of the experiment; simulation time 0 is this time.
+    start_time: f64,
+    f_ext: f64,
+    a_in: f64,
+}
+
+impl DlstFmu {
+    /// The prepared state, computed on first use after a parameter change.
+    fn prepared(&mut self) -> Result<&mut Prepared, String> {
+        if self.prepared.is_none() {
+            let mut p = prepare(&self.config, self.resources.as_deref())?;
+            p.sim.set_inputs(self.f_ext, self.a_in);
+            self.prepared = Some(p);
+        }
+        Ok(self.prepared.as_mut().expect("just prepared"))
+    }
+
+    /// Changes the configuration if the result is still physical; the design is redone later.
+    fn configure(&mut self, change: impl FnOnce(&mut Config) -> Result<(), String>) -> Result<(), String> {
+        let mut trial = self.config.clone();
+        change(&mut trial)?;
+        trial.validate()?;
+        if trial != self.config {
+            self.config = trial;
+            self.prepared = None;
+        }
+        Ok(())
+    }
+
+    fn check_physical(&self) -> Result<(), String> {
+        let Some(p) = &self.prepared else { return Ok(()) };
+        let sim = &p.sim;
+        if let Some(i) = sim.state().iter().position(|v| !v.is_finite()) {
+            return Err(format!("state {i} of the closed loop became non-finite"));
+        }
+        let checks = [
+            (Output::LowerU, "lower.u", p.params.lower.stroke, "lower.stroke"),
+            (Output::RelativeU, "relative.u", p.params.upper.stroke, "upper.stroke"),
+            (Output::LowerPl, "lower.PL", p.params.lower.Ps, "lower.Ps"),
+            (Output::UpperPl, "upper.PL", p.params.upper.Ps, "upper.Ps"),
+        ];
+        for (o, name, bound, bound_name) in checks {
+            let v = sim.output(o);
+            if v.abs() > WATCHDOG_FACTOR * bound {
+                return Err(format!(
+                    "{name} = {v:.4e} exceeds {WATCHDOG_FACTOR} × {bound_name} at t = {:.6} s: the closed loop is \
+                     diverging (closedLoop.maxRealPart = {:.4e} 1/s)",
+                    self.start_time + sim.time(),
+                    p.max_real_part
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn input_mut(&mut self, slot: InputSlot) -> &mut f64 {
+        match slot {
+            InputSlot::FExt => &mut self.f_ext,
+            InputSlot::AIn => &mut self.a_in,
+        }
+    }
+}
+
+/// Causality, variability, initial and FMI base type of every variable, computed once.
+fn infos() -> &'static [(Causality, Variability, Option<Initial>, VarType)] {
+    static INFOS: OnceLock<Vec<(Causality, Variability, Option<Initial>, VarType)>> = OnceLock::new();
+    INFOS.get_or_init(|| {
+        variables()
+            .iter()
+            .map(|v| {
+                let ty = match v.access {
+                    Access::RealParam { .. } | Access::Calculated(_) | Access::Input(_) | Access::Output(_) => {
+                        VarType::Real
+                    }
+                    Access::EnumParam { .. } => VarType::Integer,
+                    Access::BoolParam { .. } | Access::CalculatedBool(_) => VarType::Boolean,
+                    Access::StringParam { .. } => VarType::String,
+                };
+                // The standard's default `initial` for each causality (FMI 2.0 §2.2.7).
+                let initial = match v.causality() {
+                    Causality::Parameter => Some(Initial::Exact),
+                    Causality::Input => None,
+                    _ => Some(Initial::Calculated),
+                };
+                (v.causality(), v.variability(), initial, ty)
+            })
+            .collect()
+    })
+}
+
+fn unexpected(vr: u32) -> String {
+    format!("value reference {vr} is not a variable of this type")
+}
+
+/// Little-endian reader of the serialised state, failing cleanly at the end of the bytes.
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        if self.0.len() < n {
+            return Err("serialised DLST state is truncated".into());
+        }
+        let (head, tail) = self.0.split_at(n);
+        self.0 = tail;
+        Ok(head)
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+}
+
+impl Model for DlstFmu {
+    fn guid() -> &'static str {
+        guid()
+    }
+
+    fn new(resources: Option<PathBuf>) -> Self {
+        let mut config = Config::default();
+        if let Some(r) = &resources {
+            if let Ok(name) = std::fs::read_to_string(r.join(BAKED_MOTION_FILE)) {
+                config.file = name.trim().to_string();
+            }
+        }
+        DlstFmu { config, resources, prepared: None, start_time: 0.0, f_ext: 0.0, a_in: 0.0 }
+    }
+
+    fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
+        let &(causality, variability, initial, t) = infos().get((vr as usize).checked_sub(1)?)?;
+        (t == ty).then_some(VarInfo { causality, variability, initial })
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::RealParam { get, .. } => Ok(get(&self.config)),
+            Access::Calculated(get) => Ok(get(self.prepared()?)),
+            Access::Input(InputSlot::FExt) => Ok(self.f_ext),
+            Access::Input(InputSlot::AIn) => Ok(self.a_in),
+            Access::Output(o) => {
+                let o = *o;
+                Ok(self.prepared()?.sim.output(o))
+            }
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::RealParam { set, .. } => self.configure(|c| {
+                set(c, v);
+                Ok(())
+            }),
+            Access::Input(slot) => {
+                *self.input_mut(*slot) = v;
+                let (f, a) = (self.f_ext, self.a_in);
+                if let Some(p) = &mut self.prepared {
+                    p.sim.set_inputs(f, a);
+                }
+                Ok(())
+            }
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::EnumParam { get, .. } => Ok(get(&self.config)),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::EnumParam { set, .. } => self.configure(|c| set(c, v)),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::BoolParam { get, .. } => Ok(get(&self.config)),
+            Access::CalculatedBool(get) => Ok(get(self.prepared()?)),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, v: bool) -> Result<(), String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::BoolParam { set, .. } => self.configure(|c| {
+                set(c, v);
+                Ok(())
+            }),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn get_string(&mut self, vr: u32) -> Result<String, String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::StringParam { get, .. } => Ok(get(&self.config)),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn set_string(&mut self, vr: u32, v: &str) -> Result<(), String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::StringParam { set, .. } => self.configure(|c| {
+                set(c, v);
+                Ok(())
+            }),
+            _ => Err(unexpected(vr)),
+        }
+    }
+
+    fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), String> {
+        if !start_time.is_finite() {
+            return Err(format!("start time {start_time} is not finite"));
+        }
+        self.start_time = start_time;
+        Ok(())
+    }
+
+    fn enter_initialization(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self) -> Result<Vec<Message>, String> {
+        let p = self.prepared()?;
+        let d = &p.design.lower;
+        let mut messages = vec![Message::Info(format!(
+            "lower loop: ωh = {:.4} rad/s, ωb = {:.4} rad/s, ωc = {:.4} rad/s; record duration {:.4} s",
+            d.omega_h, d.omega_b, d.omega_c, p.duration
+        ))];
+        if p.max_real_part >= 0.0 {
+            messages.push(Message::Warning(format!(
+                "the coupled closed loop is unstable: largest eigenvalue real part {:.4e} 1/s (MODEL.md §3); the run \
+                 will stop when the response leaves physical bounds",
+                p.max_real_part
+            )));
+        }
+        Ok(messages)
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
+        let (f, a) = (self.f_ext, self.a_in);
+        let p = self.prepared().map_err(StepError::Error)?;
+        p.sim.set_inputs(f, a);
+        p.sim.advance(h);
+        self.check_physical().map_err(StepError::Error)?;
+        Ok(Vec::new())
+    }
+
+    fn time(&self) -> f64 {
+        self.start_time + self.prepared.as_ref().map_or(0.0, |p| p.sim.time())
+    }
+
+    fn serialize(&self, out: &mut Vec<u8>) {
+        for v in variables() {
+            match &v.access {
+                Access::RealParam { get, .. } => out.extend(get(&self.config).to_le_bytes()),
+                Access::EnumParam { get, .. } => out.extend(get(&self.config).to_le_bytes()),
+                Access::BoolParam { get, .. } => out.push(get(&self.config) as u8),
+                Access::StringParam { get, .. } => {
+                    let s = get(&self.config);
+                    out.extend((s.len() as u32).to_le_bytes());
+                    out.extend(s.as_bytes());
+                }
+                _ => {}
+            }
+        }
+        out.extend(self.start_time.to_le_bytes());
+        out.extend(self.f_ext.to_le_bytes());
+        out.extend(self.a_in.to_le_bytes());
+        match &self.prepared {
+            None => out.push(0),
+            Some(p) => {
+                out.push(1);
+                out.extend(p.sim.time().to_le_bytes());
+                out.extend((p.sim.state().len() as u32).to_le_bytes());
+                for x in p.sim.state() {
+                    out.extend(x.to_le_bytes());
+                }
+            }
+        }
+    }
+
+    fn deserialize(bytes: &[u8], resources: Option<PathBuf>) -> Result<Self, String> {
+        let mut r = Reader(bytes);
+        let mut config = Config::default();
+        for v in variables() {
+            match &v.access {
+                Access::RealParam { set, .. } => set(&mut config, r.f64()?),
+                Access::EnumParam { set, .. } => {
+                    set(&mut config, i32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes")))?
+                }
+                Access::BoolParam { set, .. } => set(&mut config, r.u8()? != 0),
+                Access::StringParam { set, .. } => {
+                    let n = r.u32()? as usize;
+                    let s = std::str::from_utf8(r.take(n)?).map_err(|_| "serialised string is not UTF-8")?;
+                    set(&mut config, s);
+                }
+                _ => {}
+            }
+        }
+        config.validate()?;
+        let mut m = DlstFmu { config, resources, prepared: None, start_time: r.f64()?, f_ext: r.f64()?, a_in: r.f64()? };
+        if ![m.start_time, m.f_ext, m.a_in].iter().all(|v| v.is_finite()) {
+            return Err("serialised DLST state holds non-finite inputs".into());
+        }
+        if r.u8()? == 1 {
+            let t = r.f64()?;
+            let n = r.u32()? as usize;
+            let state = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+            let (f, a) = (m.f_ext, m.a_in);
+            let p = m.prepared()?;
+            if !(t.is_finite() && t >= 0.0) || !p.sim.restore(t, &state, f, a) {
+                return Err(format!("serialised DLST state does not fit these parameters ({n} states at t = {t})"));
+            }
+        }
+        if !r.0.is_empty() {
+            return Err(format!("serialised DLST state has {} bytes too many", r.0.len()));
+        }
+        Ok(m)
+    }
+}

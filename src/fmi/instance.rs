@@ -1,0 +1,621 @@
+//! One FMU instance: the model, the state machine's state, logging, and every FMI call in
+//! Rust types.
+//!
+//! [`export`](super::export) has already turned C pointers into slices and checked the call
+//! against the state table before any method here runs; what is checked here is per
+//! variable and per value. The rule for the resulting state: a call refused before it
+//! changed anything (unknown value reference, forbidden variable, non-finite value, wrong
+//! time) returns `fmi2Error` and leaves the state as it was, since the instance is still
+//! consistent; a failure of the model's own computation (initialisation, a step, a panic)
+//! moves to `Error`, from where only `fmi2Reset`, `fmi2SetFMUstate` and reading for
+//! debugging are left.
+
+use super::snapshot::{Phase, Snapshot};
+use super::state::{may_set, set_rule, Func, State};
+use super::types::*;
+use super::{Message, Model, StepError, VarType};
+use std::ffi::{CStr, CString};
+use std::path::{Path, PathBuf};
+
+/// The log categories, name and description, for `<LogCategories>` in
+/// `modelDescription.xml`.
+///
+/// Messages of calls that return `fmi2Warning`, `fmi2Discard`, `fmi2Error` or `fmi2Fatal`
+/// are always passed to the logger: the standard (§2.1.3) says the FMU has called the
+/// logger whenever it returns one of those. Their categories cannot be switched off, they
+/// only label the messages. `fmi2Instantiate(loggingOn)` and `fmi2SetDebugLogging` switch
+/// the information categories.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusWarning",
+        "Calls that return fmi2Warning (always reported)",
+    ),
+    (
+        "logStatusDiscard",
+        "Calls that return fmi2Discard (always reported)",
+    ),
+    (
+        "logStatusError",
+        "Calls that return fmi2Error or fmi2Fatal (always reported)",
+    ),
+    (
+        "logCalls",
+        "Every FMI function call, with the state it was called in",
+    ),
+    (
+        "logModel",
+        "Information from the model: design summary, record, initial values",
+    ),
+    ("logAll", "All of the above"),
+];
+
+/// The category a message is logged under; the discriminant indexes [`LOG_CATEGORIES`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Category {
+    StatusWarning = 0,
+    StatusDiscard = 1,
+    StatusError = 2,
+    Calls = 3,
+    Model = 4,
+}
+
+impl Category {
+    pub fn name(self) -> &'static str {
+        LOG_CATEGORIES[self as usize].0
+    }
+
+    /// The category for a message that explains a non-OK status.
+    fn of(status: fmi2Status) -> Category {
+        if status == fmi2Warning {
+            Category::StatusWarning
+        } else if status == fmi2Discard {
+            Category::StatusDiscard
+        } else {
+            Category::StatusError
+        }
+    }
+}
+
+/// Which information categories are on (the status categories always are).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Logging {
+    calls: bool,
+    model: bool,
+}
+
+impl Logging {
+    fn all(on: bool) -> Logging {
+        Logging {
+            calls: on,
+            model: on,
+        }
+    }
+
+    fn enabled(self, category: Category) -> bool {
+        match category {
+            Category::Calls => self.calls,
+            Category::Model => self.model,
+            _ => true,
+        }
+    }
+}
+
+/// Pass one message to the importer's logger, as `logger(env, name, status, category, "%s",
+/// message)`: the message is an argument, never the format, because importers run it
+/// through `vsnprintf`. `#` is doubled, as the standard reserves `#` for variable references.
+pub fn log_to(
+    callbacks: &fmi2CallbackFunctions,
+    name: &CStr,
+    status: fmi2Status,
+    category: Category,
+    text: &str,
+) {
+    let Some(logger) = callbacks.logger else {
+        return;
+    };
+    let text = CString::new(text.replace('\0', "").replace('#', "##")).unwrap_or_default();
+    let category = CString::new(category.name()).unwrap_or_default();
+    // SAFETY: the importer promised a logger with this signature that stays valid for the
+    // instance's lifetime; every string is NUL-terminated and outlives the call.
+    unsafe {
+        logger(
+            callbacks.componentEnvironment,
+            name.as_ptr(),
+            status,
+            category.as_ptr(),
+            c"%s".as_ptr(),
+            text.as_ptr(),
+        )
+    }
+}
+
+/// Relative tolerance for comparing communication points: `|a − b| ≤ 1e-9 · max(1, |a|, |b|)`.
+/// Loose enough for an importer that computes `t` as `n · h` while we take `t + h`, tight
+/// enough to catch a real mismatch (a skipped or repeated step).
+pub fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+pub struct Instance<M: Model> {
+    /// Copied: the importer's string is only valid during `fmi2Instantiate`.
+    name: CString,
+    /// Copied for the same reason; the function pointers themselves stay valid.
+    callbacks: fmi2CallbackFunctions,
+    logging: Logging,
+    resources: Option<PathBuf>,
+    model: M,
+    phase: Phase,
+    /// The strings of the last `fmi2GetString`, kept alive until the next one.
+    strings: Vec<CString>,
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(
+        name: CString,
+        callbacks: fmi2CallbackFunctions,
+        resources: Option<PathBuf>,
+        logging_on: bool,
+    ) -> Self {
+        let model = M::new(resources.clone());
+        Instance {
+            name,
+            callbacks,
+            logging: Logging::all(logging_on),
+            resources,
+            model,
+            phase: Phase::default(),
+            strings: Vec::new(),
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.phase.state
+    }
+
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    pub fn name(&self) -> &CStr {
+        &self.name
+    }
+
+    pub fn resources(&self) -> Option<&Path> {
+        self.resources.as_deref()
+    }
+
+    pub fn log(&self, status: fmi2Status, category: Category, text: &str) {
+        if status != fmi2OK || self.logging.enabled(category) {
+            log_to(&self.callbacks, &self.name, status, category, text);
+        }
+    }
+
+    /// Log `func: text` with `status` and return `status`.
+    pub fn report(&self, status: fmi2Status, func: Func, text: &str) -> fmi2Status {
+        self.log(status, Category::of(status), &format!("{func}: {text}"));
+        status
+    }
+
+    /// Log `func: text` as an error and return `fmi2Error`.
+    pub fn fail(&self, func: Func, text: &str) -> fmi2Status {
+        self.report(fmi2Error, func, text)
+    }
+
+    /// The `logCalls` line for an accepted call.
+    pub fn trace(&self, func: Func) {
+        if self.logging.calls {
+            self.log(
+                fmi2OK,
+                Category::Calls,
+                &format!("{func} in state {}", self.phase.state),
+            );
+        }
+    }
+
+    /// A caught panic: the model may be half-updated, so the instance goes to `Error`.
+    pub fn panicked(&mut self, func: Func, what: &str) -> fmi2Status {
+        self.phase.state = State::Error;
+        self.fail(func, &format!("internal error (panic): {what}"))
+    }
+
+    /// A function this FMU does not provide (its capability flag in the XML says so).
+    pub fn unsupported(&self, func: Func, capability: &str) -> fmi2Status {
+        self.fail(func, &format!("not provided by this FMU ({capability})"))
+    }
+
+    /// Log the model's messages; `fmi2Warning` if one of them is a warning.
+    fn log_messages(&self, func: Func, messages: &[Message]) -> fmi2Status {
+        let mut status = fmi2OK;
+        for m in messages {
+            match m {
+                Message::Info(text) => {
+                    self.log(fmi2OK, Category::Model, &format!("{func}: {text}"))
+                }
+                Message::Warning(text) => status = self.report(fmi2Warning, func, text),
+            }
+        }
+        status
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> fmi2Status {
+        if categories.is_empty() {
+            self.logging = Logging::all(on);
+            return fmi2OK;
+        }
+        let mut logging = self.logging;
+        for &name in categories {
+            match name {
+                "logAll" => logging = Logging::all(on),
+                _ if name == Category::Calls.name() => logging.calls = on,
+                _ if name == Category::Model.name() => logging.model = on,
+                // The status categories, always on.
+                _ if LOG_CATEGORIES.iter().any(|&(n, _)| n == name) => {}
+                _ => {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|&(n, _)| n).collect();
+                    return self.fail(
+                        Func::SetDebugLogging,
+                        &format!(
+                            "unknown log category '{name}' (known: {})",
+                            known.join(", ")
+                        ),
+                    );
+                }
+            }
+        }
+        self.logging = logging;
+        fmi2OK
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> fmi2Status {
+        let func = Func::SetupExperiment;
+        if !start.is_finite() {
+            return self.fail(func, &format!("startTime {start} is not finite"));
+        }
+        if let Some(stop) = stop.filter(|&s| !(s.is_finite() && s >= start)) {
+            return self.fail(
+                func,
+                &format!("stopTime {stop} is not a finite time ≥ startTime {start}"),
+            );
+        }
+        if let Some(tol) = tolerance.filter(|&t| !(t.is_finite() && t > 0.0)) {
+            return self.fail(func, &format!("tolerance {tol} is not a positive number"));
+        }
+        if let Err(e) = self.model.setup_experiment(start, stop, tolerance) {
+            return self.fail(func, &e);
+        }
+        self.phase = Phase {
+            time: start,
+            last_successful_time: start,
+            stop_time: stop,
+            experiment_set: true,
+            ..self.phase
+        };
+        fmi2OK
+    }
+
+    pub fn enter_initialization(&mut self) -> fmi2Status {
+        let func = Func::EnterInitializationMode;
+        if !self.phase.experiment_set {
+            return self.fail(
+                func,
+                "fmi2SetupExperiment must be called first (it defines startTime)",
+            );
+        }
+        match self.model.enter_initialization() {
+            Ok(()) => {
+                self.phase.state = State::InitializationMode;
+                fmi2OK
+            }
+            Err(e) => self.model_failed(func, &e),
+        }
+    }
+
+    pub fn exit_initialization(&mut self) -> fmi2Status {
+        let func = Func::ExitInitializationMode;
+        match self.model.exit_initialization() {
+            Ok(messages) => {
+                self.phase.state = State::StepComplete;
+                self.log_messages(func, &messages)
+            }
+            Err(e) => self.model_failed(func, &e),
+        }
+    }
+
+    fn model_failed(&mut self, func: Func, text: &str) -> fmi2Status {
+        self.phase.state = State::Error;
+        self.fail(func, text)
+    }
+
+    pub fn terminate(&mut self) -> fmi2Status {
+        self.phase.state = State::Terminated;
+        fmi2OK
+    }
+
+    /// Back to the state right after `fmi2Instantiate`; name, callbacks and logging stay.
+    pub fn reset(&mut self) -> fmi2Status {
+        self.model = M::new(self.resources.clone());
+        self.phase = Phase::default();
+        self.strings.clear();
+        fmi2OK
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        let func = Func::DoStep;
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(
+                func,
+                &format!("communicationStepSize {h} must be a finite number > 0"),
+            );
+        }
+        if !(t.is_finite() && same_time(t, self.phase.time)) {
+            let now = self.phase.time;
+            return self.fail(
+                func,
+                &format!("currentCommunicationPoint {t} is not the FMU's time {now}"),
+            );
+        }
+        if let Some(stop) = self
+            .phase
+            .stop_time
+            .filter(|&s| t + h > s && !same_time(t + h, s))
+        {
+            return self.fail(
+                func,
+                &format!("step to {} would pass stopTime {stop}", t + h),
+            );
+        }
+        match self.model.do_step(t, h) {
+            Ok(messages) => {
+                self.phase.time = t + h;
+                self.phase.last_successful_time = t + h;
+                self.log_messages(func, &messages)
+            }
+            Err(StepError::Discard(e)) => {
+                self.phase.state = State::StepFailed;
+                self.phase.time = self.model.time();
+                self.report(
+                    fmi2Discard,
+                    func,
+                    &format!("step from {t} with size {h}: {e}"),
+                )
+            }
+            Err(StepError::Error(e)) => {
+                self.model_failed(func, &format!("step from {t} with size {h}: {e}"))
+            }
+        }
+    }
+
+    /// The values of `vrs` (all of type `ty`), after checking that each one exists.
+    fn read<T>(
+        &mut self,
+        func: Func,
+        ty: VarType,
+        vrs: &[u32],
+        get: fn(&mut M, u32) -> Result<T, String>,
+    ) -> Result<Vec<T>, fmi2Status> {
+        let mut values = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            if M::var_info(vr, ty).is_none() {
+                return Err(self.fail(func, &format!("unknown value reference {vr} for {ty:?}")));
+            }
+            values.push(
+                get(&mut self.model, vr)
+                    .map_err(|e| self.fail(func, &format!("value reference {vr}: {e}")))?,
+            );
+        }
+        Ok(values)
+    }
+
+    /// Set `vrs` to `values` after checking all of them first, so a refused call sets nothing.
+    /// (A model that refuses a value halfway leaves the ones before it set.)
+    fn write<T: Copy>(
+        &mut self,
+        func: Func,
+        ty: VarType,
+        vrs: &[u32],
+        values: &[T],
+        set: fn(&mut M, u32, T) -> Result<(), String>,
+    ) -> fmi2Status {
+        let state = self.phase.state;
+        for &vr in vrs {
+            match M::var_info(vr, ty) {
+                None => {
+                    return self.fail(func, &format!("unknown value reference {vr} for {ty:?}"))
+                }
+                Some(info) if !may_set(state, &info) => {
+                    return self.fail(
+                        func,
+                        &format!(
+                            "value reference {vr} may not be set in state {state}: {}",
+                            set_rule(state)
+                        ),
+                    )
+                }
+                Some(_) => {}
+            }
+        }
+        for (&vr, &v) in vrs.iter().zip(values) {
+            if let Err(e) = set(&mut self.model, vr, v) {
+                return self.fail(func, &format!("value reference {vr}: {e}"));
+            }
+        }
+        fmi2OK
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        self.read(Func::GetReal, VarType::Real, vrs, M::get_real)
+            .map_or_else(|s| s, |v| fill(out, v))
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        self.read(Func::GetInteger, VarType::Integer, vrs, M::get_integer)
+            .map_or_else(|s| s, |v| fill(out, v))
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
+        let get = |m: &mut M, vr| {
+            m.get_boolean(vr)
+                .map(|b| if b { fmi2True } else { fmi2False })
+        };
+        self.read(Func::GetBoolean, VarType::Boolean, vrs, get)
+            .map_or_else(|s| s, |v| fill(out, v))
+    }
+
+    /// The returned pointers stay valid until the next `fmi2GetString` (or the instance's end).
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> fmi2Status {
+        let strings = match self.read(Func::GetString, VarType::String, vrs, M::get_string) {
+            Ok(s) => s,
+            Err(status) => return status,
+        };
+        let Ok(strings) = strings
+            .into_iter()
+            .map(CString::new)
+            .collect::<Result<Vec<_>, _>>()
+        else {
+            return self.fail(Func::GetString, "a value contains a NUL character");
+        };
+        self.strings = strings;
+        fill(out, self.strings.iter().map(|s| s.as_ptr()).collect())
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        if let Some((vr, v)) = vrs.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+            return self.fail(
+                Func::SetReal,
+                &format!("value reference {vr}: {v} is not a finite number"),
+            );
+        }
+        self.write(Func::SetReal, VarType::Real, vrs, values, M::set_real)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        self.write(
+            Func::SetInteger,
+            VarType::Integer,
+            vrs,
+            values,
+            M::set_integer,
+        )
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
+        self.write(
+            Func::SetBoolean,
+            VarType::Boolean,
+            vrs,
+            values,
+            |m, vr, v| m.set_boolean(vr, v != fmi2False),
+        )
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> fmi2Status {
+        self.write(Func::SetString, VarType::String, vrs, values, |m, vr, v| {
+            m.set_string(vr, v)
+        })
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            phase: self.phase,
+            model: self.model.clone(),
+        }
+    }
+
+    pub fn restore(&mut self, snapshot: &Snapshot<M>) -> fmi2Status {
+        self.phase = snapshot.phase;
+        self.model = snapshot.model.clone();
+        fmi2OK
+    }
+
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, fmi2Status> {
+        Snapshot::from_bytes(bytes, self.resources.clone())
+            .map_err(|e| self.fail(Func::DeSerializeFMUstate, &e))
+    }
+
+    /// Checks the status `kind` asked of `func`: `fmi2OK` if `func` provides it,
+    /// `fmi2Discard` for a status this FMU cannot give (standard §4.2.3), `fmi2Error` for a
+    /// value that is no `fmi2StatusKind`.
+    pub fn status_kind(
+        &self,
+        func: Func,
+        kind: fmi2StatusKind,
+        provided: Option<fmi2StatusKind>,
+    ) -> fmi2Status {
+        const NAMES: [&str; 4] = [
+            "fmi2DoStepStatus",
+            "fmi2PendingStatus",
+            "fmi2LastSuccessfulTime",
+            "fmi2Terminated",
+        ];
+        let Some(name) = NAMES.get(kind as usize) else {
+            return self.fail(func, &format!("{kind} is not an fmi2StatusKind"));
+        };
+        if provided == Some(kind) {
+            return fmi2OK;
+        }
+        let why = if kind <= fmi2PendingStatus {
+            " (fmi2DoStep never returns fmi2Pending)"
+        } else {
+            ""
+        };
+        self.report(
+            fmi2Discard,
+            func,
+            &format!("{name} is not available from this function{why}"),
+        )
+    }
+
+    pub fn last_successful_time(&self) -> f64 {
+        self.phase.last_successful_time
+    }
+}
+
+fn fill<T>(out: &mut [T], values: Vec<T>) -> fmi2Status {
+    for (o, v) in out.iter_mut().zip(values) {
+        *o = v;
+    }
+    fmi2OK
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn categories_are_declared_once_each() {
+        for c in [
+            Category::StatusWarning,
+            Category::StatusDiscard,
+            Category::StatusError,
+            Category::Calls,
+            Category::Model,
+        ] {
+            assert_eq!(
+                LOG_CATEGORIES
+                    .iter()
+                    .filter(|(n, _)| *n == c.name())
+                    .count(),
+                1,
+                "{c:?}"
+            );
+        }
+        assert_eq!(LOG_CATEGORIES.last().unwrap().0, "logAll");
+        assert_eq!(Category::of(fmi2Warning), Category::StatusWarning);
+        assert_eq!(Category::of(fmi2Discard), Category::StatusDiscard);
+        assert_eq!(Category::of(fmi2Error), Category::StatusError);
+        assert_eq!(Category::of(fmi2Fatal), Category::StatusError);
+    }
+
+    #[test]
+    fn same_time_is_relative_above_one_and_absolute_below() {
+        assert!(same_time(1000.0, 1000.0 + 5e-7));
+        assert!(!same_time(1000.0, 1000.0 + 2e-6));
+        assert!(same_time(0.0, 5e-10));
+        assert!(!same_time(0.0, 2e-9));
+    }
+}

@@ -1,0 +1,307 @@
+//! FMU states (`fmi2GetFMUstate` & co.): a copy of the model plus the wrapper's own state,
+//! and its versioned byte format.
+//!
+//! Serialised layout, all integers and floats little-endian:
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 8 | magic `b"DLSTFMU\0"` |
+//! | 4 | format version, u32 (= [`FORMAT_VERSION`]) |
+//! | 4 + n | GUID: length u32, then its n UTF-8 bytes |
+//! | 1 | state machine state ([`State::code`]) |
+//! | 8 | time, f64 (next expected communication point) |
+//! | 8 | last successful time, f64 |
+//! | 1 + 8 | stop time defined (0/1), stop time f64 (0 if undefined) |
+//! | 1 | `fmi2SetupExperiment` called (0/1) |
+//! | 8 + m | model payload: length u64, then the m bytes of [`Model::serialize`] |
+//!
+//! Reading checks every field and the exact total length, so a truncated, extended or
+//! foreign byte vector is an error with a message, never a panic or an out-of-bounds read.
+
+use super::state::State;
+use super::Model;
+use std::path::PathBuf;
+
+pub const MAGIC: &[u8; 8] = b"DLSTFMU\0";
+/// Bump when the layout above changes; old byte vectors are then refused, not misread.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The wrapper's part of an FMU state: where the state machine is and the experiment's clock.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    pub state: State,
+    /// The communication point the next `fmi2DoStep` must start from.
+    pub time: f64,
+    /// End of the last step that completed (`fmi2LastSuccessfulTime`).
+    pub last_successful_time: f64,
+    pub stop_time: Option<f64>,
+    /// `fmi2SetupExperiment` has been called since instantiation or reset.
+    pub experiment_set: bool,
+}
+
+impl Default for Phase {
+    /// The phase right after `fmi2Instantiate` or `fmi2Reset`.
+    fn default() -> Phase {
+        Phase {
+            state: State::Instantiated,
+            time: 0.0,
+            last_successful_time: 0.0,
+            stop_time: None,
+            experiment_set: false,
+        }
+    }
+}
+
+/// What an `fmi2FMUstate` points to.
+#[derive(Clone)]
+pub struct Snapshot<M> {
+    pub phase: Phase,
+    pub model: M,
+}
+
+impl<M: Model> Snapshot<M> {
+    /// The serialised form (layout in the module docs).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut payload = Vec::new();
+        self.model.serialize(&mut payload);
+        let guid = M::guid().as_bytes();
+        let p = &self.phase;
+        let mut out = Vec::with_capacity(64 + guid.len() + payload.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(guid);
+        out.push(p.state.code());
+        out.extend_from_slice(&p.time.to_le_bytes());
+        out.extend_from_slice(&p.last_successful_time.to_le_bytes());
+        out.push(u8::from(p.stop_time.is_some()));
+        out.extend_from_slice(&p.stop_time.unwrap_or(0.0).to_le_bytes());
+        out.push(u8::from(p.experiment_set));
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out
+    }
+
+    /// Read what [`Snapshot::to_bytes`] wrote, for this model's GUID and format version.
+    pub fn from_bytes(bytes: &[u8], resources: Option<PathBuf>) -> Result<Snapshot<M>, String> {
+        let mut r = Reader { rest: bytes };
+        if r.take(MAGIC.len(), "magic")? != MAGIC {
+            return Err("not a serialised FMU state of this FMU (wrong magic bytes)".into());
+        }
+        let version = r.u32("format version")?;
+        if version != FORMAT_VERSION {
+            let expected = FORMAT_VERSION;
+            return Err(format!(
+                "serialised FMU state has format version {version}, not {expected}"
+            ));
+        }
+        let guid_len = r.u32("GUID length")? as usize;
+        let guid = r.take(guid_len, "GUID")?;
+        if guid != M::guid().as_bytes() {
+            let guid = String::from_utf8_lossy(guid);
+            return Err(format!(
+                "serialised FMU state is for GUID '{guid}', this FMU is '{}'",
+                M::guid()
+            ));
+        }
+        let code = r.u8("state")?;
+        let state = State::from_code(code).ok_or_else(|| format!("invalid state code {code}"))?;
+        let time = r.finite("time")?;
+        let last_successful_time = r.finite("last successful time")?;
+        let stop_defined = r.flag("stop time defined")?;
+        let stop = r.finite("stop time")?;
+        let experiment_set = r.flag("experiment set")?;
+        let payload_len = usize::try_from(r.u64("model payload length")?)
+            .map_err(|_| "model payload length too large")?;
+        let payload = r.take(payload_len, "model payload")?;
+        if !r.rest.is_empty() {
+            return Err(format!(
+                "{} bytes after the end of the serialised FMU state",
+                r.rest.len()
+            ));
+        }
+        let model = M::deserialize(payload, resources).map_err(|e| format!("model state: {e}"))?;
+        let stop_time = stop_defined.then_some(stop);
+        Ok(Snapshot {
+            phase: Phase {
+                state,
+                time,
+                last_successful_time,
+                stop_time,
+                experiment_set,
+            },
+            model,
+        })
+    }
+}
+
+/// Bounds-checked little-endian reads from the front of a byte slice.
+struct Reader<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], String> {
+        if n > self.rest.len() {
+            return Err(format!(
+                "serialised FMU state is truncated: {what} needs {n} bytes, {} left",
+                self.rest.len()
+            ));
+        }
+        let (head, tail) = self.rest.split_at(n);
+        self.rest = tail;
+        Ok(head)
+    }
+
+    fn array<const N: usize>(&mut self, what: &str) -> Result<[u8; N], String> {
+        let mut a = [0; N];
+        a.copy_from_slice(self.take(N, what)?);
+        Ok(a)
+    }
+
+    fn u8(&mut self, what: &str) -> Result<u8, String> {
+        Ok(self.array::<1>(what)?[0])
+    }
+
+    fn u32(&mut self, what: &str) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.array(what)?))
+    }
+
+    fn u64(&mut self, what: &str) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.array(what)?))
+    }
+
+    fn finite(&mut self, what: &str) -> Result<f64, String> {
+        let v = f64::from_le_bytes(self.array(what)?);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{what} is not finite ({v})"))
+        }
+    }
+
+    fn flag(&mut self, what: &str) -> Result<bool, String> {
+        match self.u8(what)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(format!("{what} flag is {b}, not 0 or 1")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::mock::Mock;
+
+    fn snapshot() -> Snapshot<Mock> {
+        let mut model = Mock::new(None);
+        model.x = 1.25;
+        model.name = "café".into();
+        let phase = Phase {
+            state: State::StepComplete,
+            time: 0.5,
+            last_successful_time: 0.5,
+            stop_time: Some(2.0),
+            experiment_set: true,
+        };
+        Snapshot { phase, model }
+    }
+
+    fn read(bytes: &[u8]) -> Result<Snapshot<Mock>, String> {
+        Snapshot::<Mock>::from_bytes(bytes, None)
+    }
+
+    #[test]
+    fn round_trip_restores_phase_and_model() {
+        let s = snapshot();
+        let back = read(&s.to_bytes()).unwrap();
+        assert_eq!(back.phase, s.phase);
+        assert_eq!(back.model, s.model);
+        let fresh = Snapshot {
+            phase: Phase::default(),
+            model: Mock::new(None),
+        };
+        assert_eq!(read(&fresh.to_bytes()).unwrap().phase, Phase::default());
+    }
+
+    #[test]
+    fn layout_starts_with_magic_version_and_guid() {
+        let b = snapshot().to_bytes();
+        assert_eq!(&b[..8], MAGIC);
+        assert_eq!(&b[8..12], &FORMAT_VERSION.to_le_bytes());
+        let n = Mock::guid().len();
+        assert_eq!(&b[12..16], &(n as u32).to_le_bytes());
+        assert_eq!(&b[16..16 + n], Mock::guid().as_bytes());
+        assert_eq!(b[16 + n], State::StepComplete.code());
+    }
+
+    fn rejected(bytes: &[u8], needle: &str) {
+        let err = read(bytes)
+            .err()
+            .unwrap_or_else(|| panic!("accepted, expected '{needle}'"));
+        assert!(err.contains(needle), "'{err}' should mention '{needle}'");
+    }
+
+    #[test]
+    fn every_truncation_is_rejected() {
+        let b = snapshot().to_bytes();
+        for n in 0..b.len() {
+            assert!(read(&b[..n]).is_err(), "prefix of {n} bytes accepted");
+        }
+    }
+
+    #[test]
+    fn extended_bytes_are_rejected() {
+        let mut b = snapshot().to_bytes();
+        b.push(0);
+        rejected(&b, "1 bytes after the end");
+    }
+
+    #[test]
+    fn wrong_magic_version_guid_and_fields_are_rejected() {
+        let b = snapshot().to_bytes();
+        let n = Mock::guid().len();
+        let at = 16 + n; // state byte
+        let patch = |i: usize, v: &[u8]| {
+            let mut c = b.clone();
+            c[i..i + v.len()].copy_from_slice(v);
+            c
+        };
+        rejected(&patch(0, b"X"), "magic");
+        rejected(&patch(8, &2u32.to_le_bytes()), "format version 2");
+        rejected(&patch(16, b"Z"), "GUID");
+        rejected(&patch(12, &(n as u32 - 1).to_le_bytes()), "GUID");
+        rejected(&patch(12, &u32::MAX.to_le_bytes()), "truncated");
+        rejected(&patch(at, &[0]), "invalid state code 0");
+        rejected(
+            &patch(at + 1, &f64::NAN.to_le_bytes()),
+            "time is not finite",
+        );
+        rejected(&patch(at + 17, &[2]), "flag is 2");
+        rejected(&patch(at + 27, &u64::MAX.to_le_bytes()), "payload");
+        rejected(&patch(at + 27, &0u64.to_le_bytes()), "bytes after the end");
+    }
+
+    #[test]
+    fn random_bytes_are_rejected_without_panicking() {
+        // A fixed xorshift sequence: deterministic, no dev-dependency needed.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for len in 0..300 {
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x as u8
+                })
+                .collect();
+            assert!(read(&bytes).is_err());
+        }
+        // Also random bytes behind a valid magic and version.
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.extend_from_slice(&[0xAB; 40]);
+        assert!(read(&b).is_err());
+    }
+}

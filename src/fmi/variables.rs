@@ -1,0 +1,462 @@
+//! The one table of the FMU's variables (INTERFACE.md). The get/set dispatch of
+//! [`super::dlst`], the generated `modelDescription.xml` ([`model_description`]) and the
+//! generated documentation all read it; nothing about a variable is written down twice.
+//!
+//! Value references are positions in [`variables`] (1-based). New variables are appended, so
+//! existing value references never move.
+
+use super::dlst::{Config, Prepared};
+use crate::design::LoopDesign;
+use crate::params::{Layout, Servo, Strategy};
+use crate::plant::{Output, OUTPUTS};
+use model_description::{
+    BaseUnit, Category, Causality, CoSimulation, DefaultExperiment, Item, ModelDescription, ModelStructure,
+    ScalarVariable, SimpleType, SimpleTypeKind, Unit, Variability, VariableKind, VariableNamingConvention,
+};
+use std::sync::OnceLock;
+
+/// The `modelIdentifier`: the binary inside the FMU is `binaries/<platform>/DLST.so`.
+pub const MODEL_IDENTIFIER: &str = "DLST";
+
+/// Where the FMU's streamed inputs go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputSlot {
+    FExt,
+    AIn,
+}
+
+type GetReal = Box<dyn Fn(&Config) -> f64 + Send + Sync>;
+type SetReal = Box<dyn Fn(&mut Config, f64) + Send + Sync>;
+type CalcReal = Box<dyn Fn(&Prepared) -> f64 + Send + Sync>;
+
+/// How a variable is read and written.
+pub enum Access {
+    /// A Real parameter stored in the configuration.
+    RealParam { get: GetReal, set: SetReal },
+    /// An Integer-coded Enumeration parameter; `set` refuses values that are no item.
+    EnumParam { type_name: &'static str, get: fn(&Config) -> i32, set: fn(&mut Config, i32) -> Result<(), String> },
+    BoolParam { get: fn(&Config) -> bool, set: fn(&mut Config, bool) },
+    StringParam { get: fn(&Config) -> String, set: fn(&mut Config, &str) },
+    /// A Real computed from the parameters (design, record) once they are known.
+    Calculated(CalcReal),
+    /// A Boolean computed from the parameters.
+    CalculatedBool(fn(&Prepared) -> bool),
+    Input(InputSlot),
+    Output(Output),
+}
+
+/// One FMU variable.
+pub struct Variable {
+    pub name: String,
+    pub description: String,
+    /// Unit name from [`UNITS`] for Real variables ("" for Booleans, Strings, Enumerations).
+    pub unit: &'static str,
+    pub access: Access,
+}
+
+impl Variable {
+    /// FMI causality implied by the access.
+    pub fn causality(&self) -> Causality {
+        match self.access {
+            Access::Calculated(_) | Access::CalculatedBool(_) => Causality::CalculatedParameter,
+            Access::Input(_) => Causality::Input,
+            Access::Output(_) => Causality::Output,
+            _ => Causality::Parameter,
+        }
+    }
+
+    /// FMI variability implied by the access: parameters are fixed, signals continuous.
+    pub fn variability(&self) -> Variability {
+        match self.access {
+            Access::Input(_) | Access::Output(_) => Variability::Continuous,
+            _ => Variability::Fixed,
+        }
+    }
+}
+
+/// Units of the FMU (SI), as `(name, kg, m, s, rad)` exponents.
+pub const UNITS: &[(&str, i32, i32, i32, i32)] = &[
+    ("1", 0, 0, 0, 0),
+    ("kg", 1, 0, 0, 0),
+    ("m", 0, 1, 0, 0),
+    ("m/s", 0, 1, -1, 0),
+    ("m/s2", 0, 1, -2, 0),
+    ("N", 1, 1, -2, 0),
+    ("Pa", 1, -1, -2, 0),
+    ("m2", 0, 2, 0, 0),
+    ("m3", 0, 3, 0, 0),
+    ("m3/s", 0, 3, -1, 0),
+    ("m3/(s.Pa)", -1, 4, 1, 0),
+    ("Hz", 0, 0, -1, 0),
+    ("rad/s", 0, 0, -1, 1),
+    ("s", 0, 0, 1, 0),
+    ("1/s", 0, 0, -1, 0),
+    ("N/m", 1, 0, -2, 0),
+    ("N.s/m", 1, 0, -1, 0),
+    ("1/m", 0, -1, 0, 0),
+    ("s/m", 0, -1, 1, 0),
+    ("s2/m", 0, -1, 2, 0),
+];
+
+/// Enumeration types: `(name, description, items (name, value, description))`.
+pub const ENUMERATIONS: &[(&str, &str, &[(&str, i32, &str)])] = &[
+    (
+        "Layout",
+        "Table layout (MODEL.md §1)",
+        &[("EHST", 1, "conventional single electrohydraulic table"), ("DLST", 2, "double-layer shaking table")],
+    ),
+    (
+        "Strategy",
+        "DLST control strategy (MODEL.md §5)",
+        &[
+            ("strategy1", 1, "upper table tracks the whole record with absolute feedback"),
+            ("strategy2", 2, "upper table tracks the high-frequency part with relative feedback"),
+        ],
+    ),
+    (
+        "SignalSource",
+        "Where the reference comes from (MODEL.md §4)",
+        &[
+            ("record", 1, "whole record from signal.file (or built-in), FFT split"),
+            ("input", 2, "streamed through the input a_in, causal split"),
+        ],
+    ),
+];
+
+fn real_param(name: &str, unit: &'static str, description: &str, get: GetReal, set: SetReal) -> Variable {
+    Variable { name: name.into(), description: description.into(), unit, access: Access::RealParam { get, set } }
+}
+
+fn calculated(name: &str, unit: &'static str, description: &str, get: CalcReal) -> Variable {
+    Variable { name: name.into(), description: description.into(), unit, access: Access::Calculated(get) }
+}
+
+/// A servo-system field: name, unit, description, read, write.
+type ServoField = (&'static str, &'static str, &'static str, fn(&Servo) -> f64, fn(&mut Servo, f64));
+
+const SERVO_FIELDS: &[ServoField] = &[
+    ("A", "m2", "piston area", |s| s.A, |s, v| s.A = v),
+    ("Vt", "m3", "total chamber volume", |s| s.Vt, |s, v| s.Vt = v),
+    ("Kce", "m3/(s.Pa)", "total flow-pressure coefficient", |s| s.Kce, |s, v| s.Kce = v),
+    ("Kq", "m3/s", "valve flow gain at full opening", |s| s.Kq, |s, v| s.Kq = v),
+    ("Kv", "1", "valve gain (command to spool opening)", |s| s.Kv, |s, v| s.Kv = v),
+    ("fv", "Hz", "valve natural frequency", |s| s.fv, |s, v| s.fv = v),
+    ("zeta_v", "1", "valve damping ratio", |s| s.zeta_v, |s, v| s.zeta_v = v),
+    ("stroke", "m", "actuator stroke (±)", |s| s.stroke, |s, v| s.stroke = v),
+    ("Ps", "Pa", "supply pressure", |s| s.Ps, |s, v| s.Ps = v),
+];
+
+/// A designed-loop value: name, unit, description, read.
+type LoopField = (&'static str, &'static str, &'static str, fn(&LoopDesign) -> f64);
+
+const LOOP_FIELDS: &[LoopField] = &[
+    ("omega_h", "rad/s", "hydraulic natural frequency sqrt(4·βe·A²/(Vt·m))", |d| d.omega_h),
+    ("zeta_h", "1", "hydraulic damping ratio (Kce/A)·sqrt(βe·m/Vt)", |d| d.zeta_h),
+    ("omega_b", "rad/s", "second closed-loop pole pair, fixed by the plant", |d| d.omega_b),
+    ("omega_c", "rad/s", "real closed-loop pole", |d| d.omega_c),
+    ("Kafb", "s2/m", "acceleration feedback gain", |d| d.gains.Kafb),
+    ("Kvfb", "s/m", "velocity feedback gain", |d| d.gains.Kvfb),
+    ("Kdfb", "1/m", "displacement feedback gain", |d| d.gains.Kdfb),
+    ("Kaff", "s2/m", "acceleration feedforward gain", |d| d.gains.Kaff),
+    ("Kvff", "s/m", "velocity feedforward gain", |d| d.gains.Kvff),
+    ("Kdff", "1/m", "displacement feedforward gain", |d| d.gains.Kdff),
+];
+
+/// Units and descriptions of the outputs, indexed like [`OUTPUTS`].
+fn output_doc(o: Output) -> (&'static str, &'static str) {
+    use Output::*;
+    match o {
+        TableU => ("m", "displacement of the table carrying the specimen (DLST upper, or the EHST)"),
+        TableV => ("m/s", "velocity of the table carrying the specimen"),
+        TableA => ("m/s2", "acceleration of the table carrying the specimen"),
+        RefA => ("m/s2", "target acceleration (scaled, compressed) at the current time"),
+        RefALow => ("m/s2", "low-frequency part of the target (lower table)"),
+        RefAHigh => ("m/s2", "high-frequency part of the target"),
+        LowerU => ("m", "lower table (or EHST) displacement"),
+        LowerV => ("m/s", "lower table (or EHST) velocity"),
+        LowerA => ("m/s2", "lower table (or EHST) acceleration"),
+        UpperU => ("m", "upper table displacement (0 for the EHST)"),
+        UpperV => ("m/s", "upper table velocity (0 for the EHST)"),
+        UpperA => ("m/s2", "upper table acceleration (0 for the EHST)"),
+        RelativeU => ("m", "upper.u − lower.u: upper actuator stroke demand"),
+        LowerF => ("N", "lower actuator force A·PL"),
+        UpperF => ("N", "upper actuator force A·PL"),
+        LowerXv => ("1", "lower spool opening (±1 = fully open)"),
+        UpperXv => ("1", "upper spool opening (±1 = fully open)"),
+        LowerPl => ("Pa", "lower load pressure"),
+        UpperPl => ("Pa", "upper load pressure"),
+        LowerI => ("1", "lower valve command"),
+        UpperI => ("1", "upper valve command"),
+        LowerQ => ("m3/s", "lower load flow Kq·xv − Kce·PL"),
+        UpperQ => ("m3/s", "upper load flow Kq·xv − Kce·PL"),
+    }
+}
+
+/// Which servo/loop a prefix selects.
+type Side = (&'static str, fn(&Config) -> &Servo, fn(&mut Config) -> &mut Servo, fn(&Prepared) -> Option<&LoopDesign>);
+
+const SIDES: [Side; 2] = [
+    ("lower", |c| &c.params.lower, |c| &mut c.params.lower, |p| Some(&p.design.lower)),
+    ("upper", |c| &c.params.upper, |c| &mut c.params.upper, |p| p.design.upper.as_ref()),
+];
+
+fn build() -> Vec<Variable> {
+    let mut v = vec![
+        Variable {
+            name: "layout".into(),
+            description: "conventional single table (EHST) or double-layer table (DLST)".into(),
+            unit: "",
+            access: Access::EnumParam {
+                type_name: "Layout",
+                get: |c| c.params.layout as i32,
+                set: |c, x| {
+                    c.params.layout = match x {
+                        1 => Layout::Ehst,
+                        2 => Layout::Dlst,
+                        _ => return Err(format!("layout = {x} is not 1 (EHST) or 2 (DLST)")),
+                    };
+                    Ok(())
+                },
+            },
+        },
+        Variable {
+            name: "strategy".into(),
+            description: "DLST control strategy (MODEL.md §5)".into(),
+            unit: "",
+            access: Access::EnumParam {
+                type_name: "Strategy",
+                get: |c| c.params.strategy as i32,
+                set: |c, x| {
+                    c.params.strategy = match x {
+                        1 => Strategy::One,
+                        2 => Strategy::Two,
+                        _ => return Err(format!("strategy = {x} is not 1 or 2")),
+                    };
+                    Ok(())
+                },
+            },
+        },
+        Variable {
+            name: "baseCompensation".into(),
+            description: "strategy 1: upper feedforward on the reference relative to the lower table".into(),
+            unit: "",
+            access: Access::BoolParam { get: |c| c.params.base_compensation, set: |c, x| c.params.base_compensation = x },
+        },
+        real_param("m1", "kg", "lower table mass", Box::new(|c| c.params.m1), Box::new(|c, x| c.params.m1 = x)),
+        real_param("m2", "kg", "upper table plus rigid specimen mass", Box::new(|c| c.params.m2), Box::new(|c, x| c.params.m2 = x)),
+        real_param("isolation.k", "N/m", "isolation layer stiffness", Box::new(|c| c.params.isolation.k), Box::new(|c, x| c.params.isolation.k = x)),
+        real_param("isolation.zeta", "1", "isolation layer damping ratio", Box::new(|c| c.params.isolation.zeta), Box::new(|c, x| c.params.isolation.zeta = x)),
+        real_param("beta_e", "Pa", "oil bulk modulus", Box::new(|c| c.params.beta_e), Box::new(|c, x| c.params.beta_e = x)),
+    ];
+    for (side, get_servo, set_servo, _) in SIDES {
+        for &(field, unit, description, read, write) in SERVO_FIELDS {
+            v.push(real_param(
+                &format!("{side}.{field}"),
+                unit,
+                &format!("{side} servo system: {description}"),
+                Box::new(move |c| read(get_servo(c))),
+                Box::new(move |c, x| write(set_servo(c), x)),
+            ));
+        }
+    }
+    v.extend([
+        real_param("tvc.omega_a", "rad/s", "TVC dominant closed-loop pole frequency", Box::new(|c| c.params.tvc.omega_a), Box::new(|c, x| c.params.tvc.omega_a = x)),
+        real_param("tvc.zeta_a", "1", "TVC dominant pole damping", Box::new(|c| c.params.tvc.zeta_a), Box::new(|c, x| c.params.tvc.zeta_a = x)),
+        real_param("tvc.zeta_b", "1", "TVC second pole pair damping", Box::new(|c| c.params.tvc.zeta_b), Box::new(|c, x| c.params.tvc.zeta_b = x)),
+        real_param("tvc.f0", "Hz", "signal generator corner frequency", Box::new(|c| c.params.tvc.f0), Box::new(|c, x| c.params.tvc.f0 = x)),
+        real_param("tvc.zeta0", "1", "signal generator damping", Box::new(|c| c.params.tvc.zeta0), Box::new(|c, x| c.params.tvc.zeta0 = x)),
+        Variable {
+            name: "signal.source".into(),
+            description: "whole record (FFT split) or streamed a_in (causal split)".into(),
+            unit: "",
+            access: Access::EnumParam {
+                type_name: "SignalSource",
+                get: |c| if c.stream { 2 } else { 1 },
+                set: |c, x| {
+                    c.stream = match x {
+                        1 => false,
+                        2 => true,
+                        _ => return Err(format!("signal.source = {x} is not 1 (record) or 2 (input)")),
+                    };
+                    Ok(())
+                },
+            },
+        },
+        Variable {
+            name: "signal.file".into(),
+            description: "record file (.AT2, time/acceleration CSV, or one column with signal.dt); relative paths are \
+                          looked up in the FMU's resources first; \"\" = built-in synthetic record"
+                .into(),
+            unit: "",
+            access: Access::StringParam { get: |c| c.file.clone(), set: |c, x| c.file = x.to_string() },
+        },
+        real_param("signal.dt", "s", "sample step of one-column files (0 = from the file)", Box::new(|c| c.dt), Box::new(|c, x| c.dt = x)),
+        real_param("signal.pga", "m/s2", "target peak acceleration (0 = unscaled)", Box::new(|c| c.signal.pga), Box::new(|c, x| c.signal.pga = x)),
+        real_param("signal.compression", "1", "time compression ratio (≥ 1)", Box::new(|c| c.signal.compression), Box::new(|c, x| c.signal.compression = x)),
+        real_param("signal.f_split", "Hz", "split frequency between the tables", Box::new(|c| c.signal.f_split), Box::new(|c, x| c.signal.f_split = x)),
+    ]);
+    for (side, _, _, pick) in SIDES {
+        for &(field, unit, description, read) in LOOP_FIELDS {
+            v.push(calculated(
+                &format!("{side}.{field}"),
+                unit,
+                &format!("{side} loop design: {description} (0 if the layout has no {side} loop)"),
+                Box::new(move |p| pick(p).map_or(0.0, read)),
+            ));
+        }
+    }
+    v.extend([
+        calculated("isolation.T", "s", "isolation period 2π·sqrt(m2/k)", Box::new(|p| p.params.isolation_period())),
+        calculated("signal.duration", "s", "reference duration in table time (0 when streaming)", Box::new(|p| p.duration)),
+        Variable { name: "F_ext".into(), description: "force of an external specimen model on the specimen-carrying table (+x)".into(), unit: "N", access: Access::Input(InputSlot::FExt) },
+        Variable { name: "a_in".into(), description: "reference acceleration when signal.source = input".into(), unit: "m/s2", access: Access::Input(InputSlot::AIn) },
+    ]);
+    for o in OUTPUTS {
+        let (unit, description) = output_doc(o);
+        v.push(Variable { name: o.name().into(), description: description.into(), unit, access: Access::Output(o) });
+    }
+    v.extend([
+        calculated("closedLoop.maxRealPart", "1/s", "largest real part of the coupled closed-loop eigenvalues", Box::new(|p| p.max_real_part)),
+        Variable {
+            name: "closedLoop.stable".into(),
+            description: "all coupled closed-loop eigenvalues in the open left half plane".into(),
+            unit: "",
+            access: Access::CalculatedBool(|p| p.max_real_part < 0.0),
+        },
+    ]);
+    v
+}
+
+/// The variable table (value reference `vr` is at index `vr − 1`).
+pub fn variables() -> &'static [Variable] {
+    static TABLE: OnceLock<Vec<Variable>> = OnceLock::new();
+    TABLE.get_or_init(build)
+}
+
+/// The variable with value reference `vr`.
+pub fn by_vr(vr: u32) -> Option<&'static Variable> {
+    (vr as usize).checked_sub(1).and_then(|i| variables().get(i))
+}
+
+/// The variable named `name` and its value reference.
+pub fn by_name(name: &str) -> Option<(u32, &'static Variable)> {
+    variables().iter().enumerate().find(|(_, v)| v.name == name).map(|(i, v)| (i as u32 + 1, v))
+}
+
+/// The `<ScalarVariable>` of `var` (value reference `vr`), with its start value from `defaults`.
+fn scalar_variable(vr: u32, var: &Variable, defaults: &Config) -> ScalarVariable {
+    let unit = (!var.unit.is_empty()).then(|| var.unit.to_string());
+    let real = |start: Option<f64>| VariableKind::Real {
+        declared_type: None,
+        unit: unit.clone(),
+        display_unit: None,
+        min: None,
+        max: None,
+        nominal: None,
+        start,
+    };
+    let kind = match &var.access {
+        Access::RealParam { get, .. } => real(Some(get(defaults))),
+        Access::EnumParam { type_name, get, .. } => VariableKind::Enumeration {
+            declared_type: type_name.to_string(),
+            min: None,
+            max: None,
+            start: Some(get(defaults)),
+        },
+        Access::BoolParam { get, .. } => VariableKind::Boolean { start: Some(get(defaults)) },
+        Access::StringParam { get, .. } => VariableKind::String { start: Some(get(defaults)) },
+        Access::Calculated(_) | Access::Output(_) => real(None),
+        Access::CalculatedBool(_) => VariableKind::Boolean { start: None },
+        Access::Input(_) => real(Some(0.0)),
+    };
+    ScalarVariable {
+        name: var.name.clone(),
+        value_reference: vr,
+        description: Some(var.description.clone()),
+        causality: var.causality(),
+        variability: var.variability(),
+        initial: None,
+        kind,
+    }
+}
+
+/// The model description for the start values of `defaults` and a default experiment of
+/// `stop_time` seconds. The GUID is not set here (see [`guid`]).
+pub fn description(defaults: &Config, stop_time: f64) -> ModelDescription {
+    let model_variables: Vec<ScalarVariable> =
+        variables().iter().enumerate().map(|(i, v)| scalar_variable(i as u32 + 1, v, defaults)).collect();
+    ModelDescription {
+        model_name: MODEL_IDENTIFIER.into(),
+        guid: String::new(),
+        description: Some(
+            "Double-layer shaking table (DLST) and electrohydraulic shaking table (EHST) with three-variable control \
+             (Pan et al. 2022)"
+                .into(),
+        ),
+        author: Some("dlst developers".into()),
+        version: Some(env!("CARGO_PKG_VERSION").into()),
+        copyright: None,
+        license: Some("MIT OR Apache-2.0".into()),
+        generation_tool: Some(format!("dlst {}", env!("CARGO_PKG_VERSION"))),
+        variable_naming_convention: VariableNamingConvention::Structured,
+        co_simulation: CoSimulation {
+            model_identifier: MODEL_IDENTIFIER.into(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: UNITS
+            .iter()
+            .map(|&(name, kg, m, s, rad)| Unit {
+                name: name.into(),
+                base_unit: Some(BaseUnit { kg, m, s, rad, ..BaseUnit::default() }),
+                display_units: vec![],
+            })
+            .collect(),
+        type_definitions: ENUMERATIONS
+            .iter()
+            .map(|&(name, description, items)| SimpleType {
+                name: name.into(),
+                description: Some(description.into()),
+                kind: SimpleTypeKind::Enumeration {
+                    items: items
+                        .iter()
+                        .map(|&(n, value, d)| Item { name: n.into(), value, description: Some(d.into()) })
+                        .collect(),
+                },
+            })
+            .collect(),
+        log_categories: super::LOG_CATEGORIES
+            .iter()
+            .map(|&(name, d)| Category { name: name.into(), description: Some(d.into()) })
+            .collect(),
+        default_experiment: Some(DefaultExperiment {
+            start_time: Some(0.0),
+            stop_time: Some(stop_time),
+            tolerance: None,
+            step_size: Some(1e-3),
+        }),
+        model_structure: ModelStructure::from_variables(&model_variables),
+        model_variables,
+    }
+}
+
+/// The GUID the binary checks at instantiation: the content hash of the description of the
+/// built-in interface (built-in defaults, built-in record's duration). A record baked into the
+/// FMU by the packager changes only start values and the default experiment, which are settings
+/// of the experiment, not of the interface, so it keeps this GUID.
+pub fn guid() -> &'static str {
+    static GUID: OnceLock<String> = OnceLock::new();
+    GUID.get_or_init(|| {
+        let defaults = Config::default();
+        let mut md = description(&defaults, super::dlst::builtin_duration(&defaults));
+        md.set_guid_from_content().expect("the built-in model description is valid").to_string()
+    })
+}
