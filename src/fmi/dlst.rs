@@ -66,6 +66,8 @@ pub struct Prepared {
     pub design: Design,
     /// Reference duration in table time (0 when streaming).
     pub duration: f64,
+    /// Reference sample step in table time (0 when streaming).
+    pub sample_step: f64,
     /// Largest real part of the coupled closed-loop eigenvalues (1/s).
     pub max_real_part: f64,
     pub sim: Simulation,
@@ -87,8 +89,8 @@ fn resolve(file: &str, resources: Option<&Path>) -> PathBuf {
 fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
     c.validate()?;
     let design = design(&c.params).map_err(|e| e.to_string())?;
-    let (excitation, duration) = if c.stream {
-        (Excitation::Stream { f_split: c.signal.f_split }, 0.0)
+    let (excitation, duration, sample_step) = if c.stream {
+        (Excitation::Stream { f_split: c.signal.f_split }, 0.0, 0.0)
     } else {
         let record = if c.file.is_empty() {
             crate::synthetic::default_record()
@@ -97,8 +99,8 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
             read_record(&resolve(&c.file, resources), dt).map_err(|e| format!("signal.file: {e}"))?
         };
         let reference = Reference::from_record(&record, &c.signal).map_err(|e| e.to_string())?;
-        let duration = reference.duration();
-        (Excitation::Record(Arc::new(reference)), duration)
+        let (duration, dt) = (reference.duration(), reference.dt);
+        (Excitation::Record(Arc::new(reference)), duration, dt)
     };
     let sim = Simulation::new(&c.params, &design, excitation);
     let max_real_part = sim
@@ -106,7 +108,7 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
         .map_err(|e| e.to_string())?
         .iter()
         .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    Ok(Prepared { params: c.params.clone(), design, duration, max_real_part, sim })
+    Ok(Prepared { params: c.params.clone(), design, duration, sample_step, max_real_part, sim })
 }
 
 /// Responses beyond this many strokes (or supply pressures) are not physical: the watchdog stops.

@@ -323,6 +323,13 @@ fn build() -> Vec<Variable> {
             unit: "",
             access: Access::CalculatedBool(|p| p.max_real_part < 0.0),
         },
+        calculated(
+            "signal.sample_step",
+            "s",
+            "sample step of the reference in table time, dt/compression (0 when streaming): sample outputs on this \
+             grid to compare them with the record",
+            Box::new(|p| p.sample_step),
+        ),
     ]);
     v
 }
