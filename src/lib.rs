@@ -10,6 +10,7 @@
 
 pub mod records;
 pub mod synthetic;
+mod fft;
 pub mod signal;
 pub mod params;
 pub mod design;

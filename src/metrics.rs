@@ -1,6 +1,6 @@
 //! Tracking and demand metrics (MODEL.md §6).
 
-use rustfft::{num_complex::Complex, FftPlanner};
+use rustfft::num_complex::Complex;
 
 /// Single-sided DFT magnitudes `|X_k|`, `k = 0 … N/2` (unnormalised).
 pub fn dft_magnitudes(x: &[f64]) -> Vec<f64> {
@@ -9,7 +9,7 @@ pub fn dft_magnitudes(x: &[f64]) -> Vec<f64> {
         return Vec::new();
     }
     let mut buf: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
-    FftPlanner::<f64>::new().plan_fft_forward(n).process(&mut buf);
+    crate::fft::forward(&mut buf);
     buf.truncate(n / 2 + 1);
     buf.iter().map(|c| c.norm()).collect()
 }

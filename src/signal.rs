@@ -2,7 +2,7 @@
 //! the causal complementary split used when the reference is streamed.
 
 use crate::records::Record;
-use rustfft::{num_complex::Complex, FftPlanner};
+use rustfft::num_complex::Complex;
 use std::fmt;
 
 /// How the record becomes the table reference (MODEL.md §4 steps 2–4).
@@ -101,9 +101,8 @@ pub fn bin_frequency(k: usize, n: usize, dt: f64) -> f64 {
 /// `low + high = a` is a property of the partition (checked by the tests), not a definition.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let n = a.len();
-    let mut planner = FftPlanner::<f64>::new();
     let mut spectrum: Vec<Complex<f64>> = a.iter().map(|&x| Complex::new(x, 0.0)).collect();
-    planner.plan_fft_forward(n).process(&mut spectrum);
+    crate::fft::forward(&mut spectrum);
     // A relative tolerance keeps a bin that is f_split up to round-off in the low part.
     let edge = f_split * (1.0 + 1e-12);
     let mut low = spectrum.clone();
@@ -115,9 +114,8 @@ pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
             low[k] = Complex::new(0.0, 0.0);
         }
     }
-    let inverse = planner.plan_fft_inverse(n);
-    inverse.process(&mut low);
-    inverse.process(&mut high);
+    crate::fft::inverse(&mut low);
+    crate::fft::inverse(&mut high);
     let scale = 1.0 / n as f64;
     (low.iter().map(|c| c.re * scale).collect(), high.iter().map(|c| c.re * scale).collect())
 }

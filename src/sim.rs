@@ -23,9 +23,16 @@ pub enum Excitation {
     Stream { f_split: f64 },
 }
 
-/// Steps that differ by less than this fraction reuse one discretisation: float round-off in
-/// `t_end − t` must not defeat the cache, and the state error it causes is below 10⁻¹².
-const STEP_MATCH: f64 = 1e-12;
+/// Low mantissa bits cleared from a step length before it is discretised: steps that differ
+/// only by round-off in `t_end − t` share one discretisation (the cache stays small), and the
+/// matrices depend on the step's value alone, never on which step length was seen first, so a
+/// restored FMU state continues bit-identically. The error is below 2⁻⁴⁰ ≈ 10⁻¹² of a step.
+const STEP_QUANTUM_BITS: u32 = 12;
+
+/// The step length actually integrated for a requested `h > 0`.
+fn quantize(h: f64) -> f64 {
+    f64::from_bits(h.to_bits() & !((1u64 << STEP_QUANTUM_BITS) - 1))
+}
 
 /// Sample-time boundaries closer than this fraction of `dt` to a step's start or end are not cut:
 /// a master that accumulates `t += h` drifts from the exact grid by ~10⁻¹⁰ s over a long run, and
@@ -40,6 +47,10 @@ const CACHE_SIZE: usize = 8;
 #[derive(Clone, Debug)]
 pub struct Simulation {
     sys: LinearSystem,
+    /// `[C | D]` column-major: all outputs are one matrix–vector product with `[x; w]`, whose
+    /// column-by-column accumulation vectorises (a row-by-row dot product is one long chain of
+    /// dependent additions).
+    output_matrix: Vec<f64>,
     excitation: Excitation,
     x: DVector<f64>,
     t: f64,
@@ -60,8 +71,10 @@ impl Simulation {
         };
         let sys = ClosedLoop::new(p, design, stream).linear_system();
         let n = sys.n_states();
+        let output_matrix = sys.c.iter().chain(sys.d.iter()).copied().collect();
         Simulation {
             sys,
+            output_matrix,
             excitation,
             x: DVector::zeros(n),
             t: 0.0,
@@ -150,8 +163,8 @@ impl Simulation {
     }
 
     fn segment(&mut self, t_end: f64) {
-        let h = t_end - self.t;
-        let idx = match self.cache.iter().position(|d| (d.h - h).abs() <= STEP_MATCH * h) {
+        let h = quantize(t_end - self.t);
+        let idx = match self.cache.iter().position(|d| d.h == h) {
             Some(i) => i,
             None => {
                 if self.cache.len() == CACHE_SIZE {
@@ -171,20 +184,24 @@ impl Simulation {
     pub fn output(&self, o: Output) -> f64 {
         let mut w = [0.0; NW];
         inputs_at(&self.excitation, &self.held, self.t, &mut w);
-        let row = o as usize;
-        let mut y = self.sys.d.row(row).iter().zip(w.iter()).map(|(d, w)| d * w).sum::<f64>();
-        for (c, x) in self.sys.c.row(row).iter().zip(self.x.iter()) {
-            y += c * x;
-        }
-        y
+        self.output_row(o as usize, &w)
+    }
+
+    fn output_row(&self, row: usize, w: &[f64; NW]) -> f64 {
+        self.x.iter().chain(w).enumerate().map(|(j, z)| self.output_matrix[j * NY + row] * z).sum()
     }
 
     /// Every output at the current time, indexed by [`Output`].
     pub fn outputs(&self) -> [f64; NY] {
-        let mut w = DVector::zeros(NW);
-        fill_inputs(&self.excitation, &self.held, self.t, &mut w);
-        let y = &self.sys.c * &self.x + &self.sys.d * &w;
-        std::array::from_fn(|i| y[i])
+        let mut w = [0.0; NW];
+        inputs_at(&self.excitation, &self.held, self.t, &mut w);
+        let mut y = [0.0; NY];
+        for (column, z) in self.output_matrix.chunks_exact(NY).zip(self.x.iter().chain(&w)) {
+            for (yi, c) in y.iter_mut().zip(column) {
+                *yi += c * z;
+            }
+        }
+        y
     }
 }
 

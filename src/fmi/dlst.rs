@@ -253,8 +253,9 @@ impl Model for DlstFmu {
     }
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
-        let &(causality, variability, initial, t) = infos().get((vr as usize).checked_sub(1)?)?;
-        (t == ty).then_some(VarInfo { causality, variability, initial })
+        let i = (vr as usize).checked_sub(1)?;
+        let &(causality, variability, initial, t) = infos().get(i)?;
+        (t == ty).then_some(VarInfo { name: variables()[i].name.as_str(), causality, variability, initial })
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {

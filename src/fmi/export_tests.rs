@@ -734,7 +734,7 @@ fn set_follows_the_rules_of_each_state() {
         let m = f.messages();
         assert!(
             m.starts_with("fmi2SetReal: ")
-                && m.contains(&format!("value reference {vr} "))
+                && m.contains(&format!("value reference {vr}"))
                 && m.contains(needle),
             "{m}"
         );
@@ -796,7 +796,7 @@ fn model_rejection_of_a_value_is_an_error_with_its_message() {
     assert_eq!(f.set_real(mock::K, -1.0), fmi2Error);
     assert!(f
         .messages()
-        .contains("value reference 2: k must be positive, not -1"));
+        .contains("(value reference 2): k must be positive, not -1"));
 }
 
 #[test]

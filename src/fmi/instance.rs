@@ -400,13 +400,12 @@ impl<M: Model> Instance<M> {
     ) -> Result<Vec<T>, fmi2Status> {
         let mut values = Vec::with_capacity(vrs.len());
         for &vr in vrs {
-            if M::var_info(vr, ty).is_none() {
+            let Some(info) = M::var_info(vr, ty) else {
                 return Err(self.fail(func, &format!("unknown value reference {vr} for {ty:?}")));
-            }
-            values.push(
-                get(&mut self.model, vr)
-                    .map_err(|e| self.fail(func, &format!("value reference {vr}: {e}")))?,
-            );
+            };
+            values.push(get(&mut self.model, vr).map_err(|e| {
+                self.fail(func, &format!("{} (value reference {vr}): {e}", info.name))
+            })?);
         }
         Ok(values)
     }
@@ -431,7 +430,8 @@ impl<M: Model> Instance<M> {
                     return self.fail(
                         func,
                         &format!(
-                            "value reference {vr} may not be set in state {state}: {}",
+                            "{} (value reference {vr}) may not be set in state {state}: {}",
+                            info.name,
                             set_rule(state)
                         ),
                     )
@@ -441,7 +441,8 @@ impl<M: Model> Instance<M> {
         }
         for (&vr, &v) in vrs.iter().zip(values) {
             if let Err(e) = set(&mut self.model, vr, v) {
-                return self.fail(func, &format!("value reference {vr}: {e}"));
+                let name = M::var_info(vr, ty).map_or("?", |i| i.name);
+                return self.fail(func, &format!("{name} (value reference {vr}): {e}"));
             }
         }
         fmi2OK
@@ -484,10 +485,11 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        if let Some((vr, v)) = vrs.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+        if let Some((&vr, v)) = vrs.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+            let name = M::var_info(vr, VarType::Real).map_or("?", |i| i.name);
             return self.fail(
                 Func::SetReal,
-                &format!("value reference {vr}: {v} is not a finite number"),
+                &format!("{name} (value reference {vr}): {v} is not a finite number"),
             );
         }
         self.write(Func::SetReal, VarType::Real, vrs, values, M::set_real)

@@ -43,6 +43,7 @@ pub struct Mock {
 
 fn info(causality: C, variability: V, initial: Option<I>) -> Option<VarInfo> {
     Some(VarInfo {
+        name: "mock",
         causality,
         variability,
         initial,

@@ -51,6 +51,8 @@ pub enum VarType {
 /// variability (e.g. `Exact` for parameters). `None` only where the standard allows no
 /// `initial` at all (inputs, the independent variable).
 pub struct VarInfo {
+    /// The variable's name, for messages.
+    pub name: &'static str,
     pub causality: model_description::Causality,
     pub variability: model_description::Variability,
     pub initial: Option<model_description::Initial>,

@@ -255,6 +255,7 @@ mod tests {
 
     fn var(causality: Causality, variability: Variability, initial: Option<Initial>) -> VarInfo {
         VarInfo {
+            name: "test",
             causality,
             variability,
             initial,

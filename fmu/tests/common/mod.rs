@@ -117,9 +117,17 @@ impl Sim {
     }
 
     /// `fmi2SetupExperiment(start 0, no stop)`, enter and exit initialisation mode.
+    /// (The `fmi` crate has these in both `FmiInstance` and `Common`, hence the explicit paths.)
     pub fn init(&mut self) {
-        self.inst.enter_initialization_mode(None, 0.0, None).expect("setup + enter initialization");
-        self.inst.exit_initialization_mode().expect("exit initialization");
+        self.enter_init();
+        Common::exit_initialization_mode(&mut self.inst).expect("exit initialization");
+    }
+
+    /// `fmi2SetupExperiment(start 0, no stop)` and `fmi2EnterInitializationMode`: from here
+    /// on variables may be read (FMI 2.0 allows no `fmi2Get*` in the Instantiated state).
+    pub fn enter_init(&mut self) {
+        Common::setup_experiment(&mut self.inst, None, 0.0, None).expect("setup experiment");
+        Common::enter_initialization_mode(&mut self.inst).expect("enter initialization");
         self.k = 0;
     }
 
@@ -157,6 +165,13 @@ impl Sim {
         let t = self.time();
         self.inst.do_step(t, H, true).unwrap_or_else(|e| panic!("{}: do_step({t}, {H}): {e:?}", self.inst.name()));
         self.k += 1;
+    }
+
+    /// `n` steps without reading anything.
+    pub fn advance(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step();
+        }
     }
 
     /// `n` steps; after each, the values of `names` (one row per step).
