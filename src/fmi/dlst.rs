@@ -6,6 +6,7 @@
 //! `fmi2DoStep`; the record reference is interpolated linearly between its samples (MODEL.md §4)
 //! independently of the communication step.
 
+use super::capacity::Peaks;
 use super::variables::{by_vr, guid, variables, Access, InputSlot};
 use super::{Message, Model, StepError, VarInfo, VarType};
 use crate::design::{design, Design};
@@ -124,6 +125,8 @@ pub struct DlstFmu {
     start_time: f64,
     f_ext: f64,
     a_in: f64,
+    /// Running peaks of the actuator capacity checks.
+    peaks: Peaks,
 }
 
 impl DlstFmu {
@@ -191,9 +194,11 @@ fn infos() -> &'static [(Causality, Variability, Option<Initial>, VarType)] {
             .iter()
             .map(|v| {
                 let ty = match v.access {
-                    Access::RealParam { .. } | Access::Calculated(_) | Access::Input(_) | Access::Output(_) => {
-                        VarType::Real
-                    }
+                    Access::RealParam { .. }
+                    | Access::Calculated(_)
+                    | Access::Input(_)
+                    | Access::Output(_)
+                    | Access::Peak(_) => VarType::Real,
                     Access::EnumParam { .. } => VarType::Integer,
                     Access::BoolParam { .. } | Access::CalculatedBool(_) => VarType::Boolean,
                     Access::StringParam { .. } => VarType::String,
@@ -249,7 +254,7 @@ impl Model for DlstFmu {
                 config.file = name.trim().to_string();
             }
         }
-        DlstFmu { config, resources, prepared: None, start_time: 0.0, f_ext: 0.0, a_in: 0.0 }
+        DlstFmu { config, resources, prepared: None, start_time: 0.0, f_ext: 0.0, a_in: 0.0, peaks: Peaks::default() }
     }
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
@@ -268,6 +273,7 @@ impl Model for DlstFmu {
                 let o = *o;
                 Ok(self.prepared()?.sim.output(o))
             }
+            Access::Peak(i) => Ok(self.peaks.values[*i]),
             _ => Err(unexpected(vr)),
         }
     }
@@ -369,12 +375,14 @@ impl Model for DlstFmu {
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
-        let (f, a) = (self.f_ext, self.a_in);
-        let p = self.prepared().map_err(StepError::Error)?;
-        p.sim.set_inputs(f, a);
+        self.prepared().map_err(StepError::Error)?;
+        let p = self.prepared.as_mut().expect("prepared above");
+        p.sim.set_inputs(self.f_ext, self.a_in);
         p.sim.advance(h);
+        let t = self.start_time + p.sim.time();
+        let warnings = self.peaks.update(&p.params, t, |o| p.sim.output(o));
         self.check_physical().map_err(StepError::Error)?;
-        Ok(Vec::new())
+        Ok(warnings.into_iter().map(Message::Warning).collect())
     }
 
     fn time(&self) -> f64 {
@@ -398,6 +406,10 @@ impl Model for DlstFmu {
         out.extend(self.start_time.to_le_bytes());
         out.extend(self.f_ext.to_le_bytes());
         out.extend(self.a_in.to_le_bytes());
+        for v in self.peaks.values {
+            out.extend(v.to_le_bytes());
+        }
+        out.push(self.peaks.warned);
         match &self.prepared {
             None => out.push(0),
             Some(p) => {
@@ -430,10 +442,16 @@ impl Model for DlstFmu {
             }
         }
         config.validate()?;
-        let mut m = DlstFmu { config, resources, prepared: None, start_time: r.f64()?, f_ext: r.f64()?, a_in: r.f64()? };
-        if ![m.start_time, m.f_ext, m.a_in].iter().all(|v| v.is_finite()) {
-            return Err("serialised DLST state holds non-finite inputs".into());
+        let (start_time, f_ext, a_in) = (r.f64()?, r.f64()?, r.f64()?);
+        let mut peaks = Peaks::default();
+        for v in &mut peaks.values {
+            *v = r.f64()?;
         }
+        peaks.warned = r.u8()?;
+        if ![start_time, f_ext, a_in].iter().chain(&peaks.values).all(|v| v.is_finite()) {
+            return Err("serialised DLST state holds non-finite values".into());
+        }
+        let mut m = DlstFmu { config, resources, prepared: None, start_time, f_ext, a_in, peaks };
         if r.u8()? == 1 {
             let t = r.f64()?;
             let n = r.u32()? as usize;
@@ -448,5 +466,45 @@ impl Model for DlstFmu {
             return Err(format!("serialised DLST state has {} bytes too many", r.0.len()));
         }
         Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::variables::by_name;
+
+    fn vr(name: &str) -> u32 {
+        by_name(name).unwrap_or_else(|| panic!("no variable {name}")).0
+    }
+
+    #[test]
+    fn capacity_is_warned_once_and_peaks_are_running_maxima() {
+        let mut m = DlstFmu::new(None);
+        // Without compression the built-in record asks for far more than the 0.25 m stroke.
+        m.set_real(vr("signal.compression"), 1.0).unwrap();
+        m.exit_initialization().unwrap();
+        let (mut warnings, mut max_u, mut t) = (Vec::new(), 0.0f64, 0.0);
+        let duration = m.get_real(vr("signal.duration")).unwrap();
+        while t < duration {
+            warnings.extend(m.do_step(t, 0.01).unwrap());
+            t += 0.01;
+            max_u = max_u.max(m.get_real(vr("lower.u")).unwrap().abs());
+            assert_eq!(m.get_real(vr("lower.stroke_peak")).unwrap(), max_u);
+        }
+        let stroke: Vec<_> = warnings.iter().filter(|w| matches!(w, Message::Warning(t) if t.contains("lower (EHST) actuator stroke"))).collect();
+        assert!(max_u > 0.25, "{max_u}");
+        assert_eq!(stroke.len(), 1, "{warnings:?}");
+        assert!(m.get_real(vr("upper.xv_peak")).unwrap() > 0.0);
+    }
+
+    #[test]
+    fn non_physical_values_are_refused_at_set_and_leave_the_configuration() {
+        let mut m = DlstFmu::new(None);
+        let e = m.set_real(vr("m1"), -1.0).unwrap_err();
+        assert!(e.contains("m1") && e.contains("positive"), "{e}");
+        assert_eq!(m.get_real(vr("m1")).unwrap(), 10_000.0);
+        assert!(m.set_integer(vr("layout"), 3).unwrap_err().contains("layout"));
+        assert!(m.set_real(vr("signal.compression"), 0.5).unwrap_err().contains("compression"));
     }
 }

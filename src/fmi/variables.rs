@@ -5,6 +5,7 @@
 //! Value references are positions in [`variables`] (1-based). New variables are appended, so
 //! existing value references never move.
 
+use super::capacity::CHECKS;
 use super::dlst::{Config, Prepared};
 use crate::design::LoopDesign;
 use crate::params::{Layout, Servo, Strategy};
@@ -41,6 +42,8 @@ pub enum Access {
     Calculated(CalcReal),
     /// A Boolean computed from the parameters.
     CalculatedBool(fn(&Prepared) -> bool),
+    /// Running peak of capacity check `i` of [`CHECKS`] (an output).
+    Peak(usize),
     Input(InputSlot),
     Output(Output),
 }
@@ -60,7 +63,7 @@ impl Variable {
         match self.access {
             Access::Calculated(_) | Access::CalculatedBool(_) => Causality::CalculatedParameter,
             Access::Input(_) => Causality::Input,
-            Access::Output(_) => Causality::Output,
+            Access::Output(_) | Access::Peak(_) => Causality::Output,
             _ => Causality::Parameter,
         }
     }
@@ -68,7 +71,7 @@ impl Variable {
     /// FMI variability implied by the access: parameters are fixed, signals continuous.
     pub fn variability(&self) -> Variability {
         match self.access {
-            Access::Input(_) | Access::Output(_) => Variability::Continuous,
+            Access::Input(_) | Access::Output(_) | Access::Peak(_) => Variability::Continuous,
             _ => Variability::Fixed,
         }
     }
@@ -331,6 +334,14 @@ fn build() -> Vec<Variable> {
             Box::new(|p| p.sample_step),
         ),
     ]);
+    for (i, c) in CHECKS.iter().enumerate() {
+        v.push(Variable {
+            name: c.peak_name.into(),
+            description: format!("running peak of the {} (capacity {}; warned once when exceeded)", c.what, c.capacity_name),
+            unit: c.unit,
+            access: Access::Peak(i),
+        });
+    }
     v
 }
 
@@ -372,7 +383,7 @@ fn scalar_variable(vr: u32, var: &Variable, defaults: &Config) -> ScalarVariable
         },
         Access::BoolParam { get, .. } => VariableKind::Boolean { start: Some(get(defaults)) },
         Access::StringParam { get, .. } => VariableKind::String { start: Some(get(defaults)) },
-        Access::Calculated(_) | Access::Output(_) => real(None),
+        Access::Calculated(_) | Access::Output(_) | Access::Peak(_) => real(None),
         Access::CalculatedBool(_) => VariableKind::Boolean { start: None },
         Access::Input(_) => real(Some(0.0)),
     };
