@@ -236,18 +236,16 @@ pub struct Design {
     pub upper: Option<LoopDesign>,
 }
 
-/// Designs every loop of `p` with the design masses of MODEL.md §3: EHST `m1 + m2`, DLST lower
-/// `m1`, DLST upper `m2`.
+/// Designs every loop of `p` with the design masses of MODEL.md §3 (EHST `m1 + m2`, DLST lower
+/// `m1`, DLST upper `m2`) or the ones `p` sets ([`Params::design_masses`]).
 pub fn design(p: &Params) -> Result<Design, DesignError> {
     p.validate()?;
+    let (lower_mass, upper_mass) = p.design_masses();
     match p.layout {
-        Layout::Ehst => Ok(Design {
-            lower: design_loop("EHST", &p.lower, p.beta_e, p.m1 + p.m2, &p.tvc)?,
-            upper: None,
-        }),
+        Layout::Ehst => Ok(Design { lower: design_loop("EHST", &p.lower, p.beta_e, lower_mass, &p.tvc)?, upper: None }),
         Layout::Dlst => Ok(Design {
-            lower: design_loop("lower", &p.lower, p.beta_e, p.m1, &p.tvc)?,
-            upper: Some(design_loop("upper", &p.upper, p.beta_e, p.m2, &p.tvc)?),
+            lower: design_loop("lower", &p.lower, p.beta_e, lower_mass, &p.tvc)?,
+            upper: Some(design_loop("upper", &p.upper, p.beta_e, upper_mass, &p.tvc)?),
         }),
     }
 }
@@ -282,6 +280,16 @@ mod tests {
         assert!(rel(ehst.omega_h, 68.3) < 1e-3);
         assert!(rel(ehst.omega_b, 432.9) < 1e-3);
         assert!(rel(ehst.omega_c, 406.1) < 1e-3);
+    }
+
+    #[test]
+    fn design_masses_can_be_pinned() {
+        let p = Params::default();
+        let heavy = Params { m2: 15_000.0, design_mass_upper: p.m2, ..p.clone() };
+        assert_eq!(design(&heavy).unwrap(), design(&p).unwrap());
+        let ehst = Params { layout: Layout::Ehst, ..p.clone() };
+        let pinned = Params { m2: 30_000.0, design_mass_lower: 20_000.0, ..ehst.clone() };
+        assert_eq!(design(&pinned).unwrap(), design(&ehst).unwrap());
     }
 
     #[test]

@@ -128,6 +128,11 @@ pub struct Params {
     /// Upper servo system (DLST only).
     pub upper: Servo,
     pub tvc: Tvc,
+    /// Design mass of the lower (or EHST) loop (kg); 0 = the MODEL.md §3 rule (`m1`, EHST `m1 + m2`).
+    /// Set it to keep a controller designed for one specimen while the plant carries another.
+    pub design_mass_lower: f64,
+    /// Design mass of the DLST upper loop (kg); 0 = `m2`.
+    pub design_mass_upper: f64,
 }
 
 impl Default for Params {
@@ -143,6 +148,8 @@ impl Default for Params {
             lower: Servo::lower_default(),
             upper: Servo::upper_default(),
             tvc: Tvc { omega_a: 50.0, zeta_a: 0.5, zeta_b: 0.5, f0: 0.1, zeta0: 0.707 },
+            design_mass_lower: 0.0,
+            design_mass_upper: 0.0,
         }
     }
 }
@@ -156,6 +163,16 @@ impl Params {
     /// Isolation period `T_iso = 2π·sqrt(m2/k_iso)` (s), a derived value.
     pub fn isolation_period(&self) -> f64 {
         2.0 * std::f64::consts::PI * (self.m2 / self.isolation.k).sqrt()
+    }
+
+    /// Design masses of MODEL.md §3 `(lower or EHST, upper)`, unless overridden.
+    pub fn design_masses(&self) -> (f64, f64) {
+        let rule = match self.layout {
+            Layout::Ehst => self.m1 + self.m2,
+            Layout::Dlst => self.m1,
+        };
+        let pick = |set: f64, default: f64| if set > 0.0 { set } else { default };
+        (pick(self.design_mass_lower, rule), pick(self.design_mass_upper, self.m2))
     }
 
     /// Rejects non-physical values: non-positive masses, areas, volumes, frequencies; damping
@@ -173,6 +190,8 @@ impl Params {
         positive("tvc.", "zeta_b", self.tvc.zeta_b)?;
         positive("tvc.", "f0", self.tvc.f0)?;
         positive("tvc.", "zeta0", self.tvc.zeta0)?;
+        non_negative("lower.", "designMass", self.design_mass_lower)?;
+        non_negative("upper.", "designMass", self.design_mass_upper)?;
         for (prefix, name, zeta) in [
             ("lower.", "zeta_v", self.lower.zeta_v),
             ("upper.", "zeta_v", self.upper.zeta_v),

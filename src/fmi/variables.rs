@@ -342,6 +342,22 @@ fn build() -> Vec<Variable> {
             access: Access::Peak(i),
         });
     }
+    v.extend([
+        real_param(
+            "lower.designMass",
+            "kg",
+            "design mass of the lower (EHST) loop; 0 = m1 (EHST m1 + m2), MODEL.md §3",
+            Box::new(|c| c.params.design_mass_lower),
+            Box::new(|c, x| c.params.design_mass_lower = x),
+        ),
+        real_param(
+            "upper.designMass",
+            "kg",
+            "design mass of the upper loop; 0 = m2. Pin it to keep the controller of one specimen while m2 changes",
+            Box::new(|c| c.params.design_mass_upper),
+            Box::new(|c, x| c.params.design_mass_upper = x),
+        ),
+    ]);
     v
 }
 
