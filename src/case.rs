@@ -11,6 +11,7 @@ use crate::signal::{Reference, SignalError, SignalParams};
 use crate::sim::{Excitation, Simulation};
 use nalgebra::Complex;
 use std::fmt;
+use std::sync::Arc;
 
 /// Why a case cannot be run.
 #[derive(Clone, Debug, PartialEq)]
@@ -127,7 +128,9 @@ pub fn run_case(p: &Params, signal: &SignalParams, record: &Record) -> Result<Ca
 pub fn run_designed(p: &Params, design: &Design, reference: Reference) -> Result<CaseResult, CaseError> {
     let n = reference.a.len();
     let dt = reference.dt;
-    let mut sim = Simulation::new(p, design, Excitation::Record(reference.clone().into()));
+    // Shared with the simulation (not copied) and taken back once it is done.
+    let shared = Arc::new(reference);
+    let mut sim = Simulation::new(p, design, Excitation::Record(shared.clone()));
     let eigenvalues = sim.eigenvalues()?;
     if let Some(eigenvalue) = unstable_eigenvalue(&eigenvalues) {
         return Err(CaseError::Unstable { eigenvalue });
@@ -139,6 +142,8 @@ pub fn run_designed(p: &Params, design: &Design, reference: Reference) -> Result
         }
         samples.push(sim.outputs());
     }
+    drop(sim);
+    let reference = Arc::try_unwrap(shared).unwrap_or_else(|r| (*r).clone());
     let metrics = metrics(p, &samples, &reference);
     Ok(CaseResult { design: design.clone(), reference, eigenvalues, samples, metrics })
 }

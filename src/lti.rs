@@ -113,10 +113,111 @@ impl Discrete {
     pub fn step(&self, x: &mut DVector<f64>, w0: &DVector<f64>, w1: &DVector<f64>, scratch: &mut DVector<f64>, dw: &mut DVector<f64>) {
         dw.copy_from(w1);
         *dw -= w0;
-        scratch.gemv(1.0, &self.phi, x, 0.0);
-        scratch.gemv(1.0, &self.gamma0, w0, 1.0);
-        scratch.gemv(1.0, &self.gamma1, dw, 1.0);
+        self.step_into(x.as_slice(), w0.as_slice(), dw.as_slice(), scratch.as_mut_slice());
         std::mem::swap(x, scratch);
+    }
+
+    /// `next = Φ·x + Γ₀·w0 + Γ₁·dw` (`dw = w1 − w0`), the kernel of [`Self::step`] on slices.
+    ///
+    /// Accumulated column by column in the order of nalgebra's `gemv`, which it replaces: the
+    /// results are the same to the bit, up to the sign of zero. Input columns whose multiplier
+    /// is exactly zero are skipped (held inputs have `dw = 0`; in record mode `F_ext` and `a_in`
+    /// are usually zero). The state counts of the closed loops (7, 11, 14, 18) get a kernel
+    /// unrolled at compile time that keeps the whole state in registers; nalgebra's generic
+    /// `gemv` spent 4× the instructions on these 14 × 14 products.
+    pub fn step_into(&self, x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
+        let n = next.len();
+        assert!(x.len() == n && self.phi.nrows() == n && w0.len() == self.gamma0.ncols() && dw.len() == w0.len());
+        let (phi, g0, g1) = (self.phi.as_slice(), self.gamma0.as_slice(), self.gamma1.as_slice());
+        match n {
+            7 => kernel::<7>(phi, g0, g1, x, w0, dw, next),
+            11 => kernel::<11>(phi, g0, g1, x, w0, dw, next),
+            14 => kernel_pairs::<7>(phi, g0, g1, x, w0, dw, next),
+            18 => kernel_pairs::<9>(phi, g0, g1, x, w0, dw, next),
+            _ => {
+                let x0 = x[0];
+                for (y, &a) in next.iter_mut().zip(&phi[..n]) {
+                    *y = a * x0;
+                }
+                accumulate(next, &phi[n..], &x[1..], false);
+                accumulate(next, g0, w0, true);
+                accumulate(next, g1, dw, true);
+            }
+        }
+    }
+}
+
+/// [`Discrete::step_into`] for `N` states.
+#[inline(always)]
+fn kernel<const N: usize>(phi: &[f64], g0: &[f64], g1: &[f64], x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
+    let mut y = [0.0; N];
+    let (first, rest) = phi.split_at(N);
+    let x0 = x[0];
+    for (yi, &a) in y.iter_mut().zip(first) {
+        *yi = a * x0;
+    }
+    accumulate_n(&mut y, rest, &x[1..], false);
+    accumulate_n(&mut y, g0, w0, true);
+    accumulate_n(&mut y, g1, dw, true);
+    next.copy_from_slice(&y);
+}
+
+/// [`Discrete::step_into`] for `2·P` states, the accumulator held as `P` pairs (one SSE2
+/// register each, no shuffling).
+#[inline(always)]
+fn kernel_pairs<const P: usize>(phi: &[f64], g0: &[f64], g1: &[f64], x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
+    let mut y = [[0.0; 2]; P];
+    let (first, rest) = phi.split_at(2 * P);
+    let x0 = x[0];
+    for (yi, c) in y.iter_mut().zip(first.chunks_exact(2)) {
+        yi[0] = c[0] * x0;
+        yi[1] = c[1] * x0;
+    }
+    accumulate_pairs(&mut y, rest, &x[1..], false);
+    accumulate_pairs(&mut y, g0, w0, true);
+    accumulate_pairs(&mut y, g1, dw, true);
+    for (o, yi) in next.chunks_exact_mut(2).zip(&y) {
+        o.copy_from_slice(yi);
+    }
+}
+
+#[inline(always)]
+fn accumulate_pairs<const P: usize>(y: &mut [[f64; 2]; P], m: &[f64], z: &[f64], skip_zero: bool) {
+    for (column, &zj) in m.chunks_exact(2 * P).zip(z) {
+        if skip_zero && zj == 0.0 {
+            continue;
+        }
+        for (yi, c) in y.iter_mut().zip(column.chunks_exact(2)) {
+            yi[0] += c[0] * zj;
+            yi[1] += c[1] * zj;
+        }
+    }
+}
+
+#[inline(always)]
+fn accumulate_n<const N: usize>(y: &mut [f64; N], m: &[f64], z: &[f64], skip_zero: bool) {
+    for (column, &zj) in m.chunks_exact(N).zip(z) {
+        if skip_zero && zj == 0.0 {
+            continue;
+        }
+        let column: &[f64; N] = column.try_into().expect("N rows");
+        for i in 0..N {
+            y[i] += column[i] * zj;
+        }
+    }
+}
+
+/// `y += M·z` for column-major `M` with `y.len()` rows; with `skip_zero`, columns whose `z` is
+/// exactly zero are left out (they would add `±0`).
+#[inline(always)]
+fn accumulate(y: &mut [f64], m: &[f64], z: &[f64], skip_zero: bool) {
+    for (column, &zj) in m.chunks_exact(y.len()).zip(z) {
+        if skip_zero && zj == 0.0 {
+            continue;
+        }
+        for (yi, &a) in y.iter_mut().zip(column) {
+            *yi += a * zj;
+        }
     }
 }
 
@@ -143,6 +244,45 @@ mod tests {
         }
         let t = 10.0 * h;
         assert!((x[0] - (t - 1.0 + (-t).exp())).abs() < 1e-14);
+    }
+
+    /// The hand-written kernel of `Discrete::step` gives nalgebra's `gemv` results to the bit.
+    #[test]
+    fn step_kernel_matches_gemv_bit_for_bit() {
+        for n in [5, 7, 14] {
+            kernel_matches_gemv(n);
+        }
+    }
+
+    fn kernel_matches_gemv(n: usize) {
+        let m = 3;
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut sys = LinearSystem::zeros(n, m, 1);
+        sys.a = DMatrix::from_fn(n, n, |i, j| next() * 10.0 - if i == j { 20.0 } else { 0.0 });
+        sys.b = DMatrix::from_fn(n, m, |_, _| next());
+        let d = sys.discretize(0.01, &[true, false, true]);
+        let mut x = DVector::from_fn(n, |_, _| next());
+        let (mut scratch, mut dw) = (DVector::zeros(n), DVector::zeros(m));
+        for k in 0..20 {
+            // Some inputs exactly zero (skipped columns), some changing.
+            let w0 = DVector::from_fn(m, |j, _| if (j + k) % 3 == 0 { 0.0 } else { next() });
+            let w1 = DVector::from_fn(m, |j, _| if j == 1 { w0[1] } else { next() });
+            let delta = &w1 - &w0;
+            let mut want = DVector::zeros(n);
+            want.gemv(1.0, &d.phi, &x, 0.0);
+            want.gemv(1.0, &d.gamma0, &w0, 1.0);
+            want.gemv(1.0, &d.gamma1, &delta, 1.0);
+            d.step(&mut x, &w0, &w1, &mut scratch, &mut dw);
+            for i in 0..n {
+                assert_eq!(x[i].to_bits(), want[i].to_bits(), "step {k}, state {i}");
+            }
+        }
     }
 
     #[test]

@@ -99,25 +99,40 @@ pub fn bin_frequency(k: usize, n: usize, dt: f64) -> f64 {
 /// low part and the others for the high part, IFFT both. No padding, no window; the bin at exactly
 /// `f_split` goes to the low part. Both parts come from their own inverse transform, so that
 /// `low + high = a` is a property of the partition (checked by the tests), not a definition.
+///
+/// Memory: one complex buffer of the record's length (16 bytes per sample) is transformed in
+/// place twice; only the bins of the smaller part are set aside meanwhile (for a 15 Hz split of
+/// a 500 Hz table signal, 6 % of them), rather than holding two full spectra.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let n = a.len();
-    let mut spectrum: Vec<Complex<f64>> = a.iter().map(|&x| Complex::new(x, 0.0)).collect();
-    crate::fft::forward(&mut spectrum);
+    let mut buf: Vec<Complex<f64>> = a.iter().map(|&x| Complex::new(x, 0.0)).collect();
+    crate::fft::forward(&mut buf);
     // A relative tolerance keeps a bin that is f_split up to round-off in the low part.
     let edge = f_split * (1.0 + 1e-12);
-    let mut low = spectrum.clone();
-    let mut high = spectrum;
-    for k in 0..n {
-        if bin_frequency(k, n, dt) <= edge {
-            high[k] = Complex::new(0.0, 0.0);
-        } else {
-            low[k] = Complex::new(0.0, 0.0);
-        }
+    let is_low = |k: usize| bin_frequency(k, n, dt) <= edge;
+    let n_low = (0..n).filter(|&k| is_low(k)).count();
+    // The part whose bins are fewer is set aside; the other is transformed first.
+    let aside_is_low = n_low <= n - n_low;
+    let aside: Vec<(usize, Complex<f64>)> = (0..n).filter(|&k| is_low(k) == aside_is_low).map(|k| (k, buf[k])).collect();
+    for &(k, _) in &aside {
+        buf[k] = Complex::new(0.0, 0.0);
     }
-    crate::fft::inverse(&mut low);
-    crate::fft::inverse(&mut high);
     let scale = 1.0 / n as f64;
-    (low.iter().map(|c| c.re * scale).collect(), high.iter().map(|c| c.re * scale).collect())
+    let real = |buf: &mut Vec<Complex<f64>>| -> Vec<f64> {
+        crate::fft::inverse(buf);
+        buf.iter().map(|c| c.re * scale).collect()
+    };
+    let first = real(&mut buf);
+    buf.fill(Complex::new(0.0, 0.0));
+    for (k, c) in aside {
+        buf[k] = c;
+    }
+    let second = real(&mut buf);
+    if aside_is_low {
+        (second, first)
+    } else {
+        (first, second)
+    }
 }
 
 /// Damping ratios of the two sections of a 4th-order Butterworth low-pass: `sin(π/8)`, `sin(3π/8)`.

@@ -8,16 +8,17 @@
 use crate::design::Design;
 use crate::lti::{Discrete, EigenError, LinearSystem};
 use crate::params::Params;
-use crate::plant::{ClosedLoop, Input, Output, FIRST_ORDER_HOLD, NW, NY};
+use crate::plant::{ClosedLoop, Input, Output, FIRST_ORDER_HOLD, NW, NX, NY};
 use crate::signal::Reference;
-use nalgebra::{Complex, DVector};
+use nalgebra::Complex;
 use std::sync::Arc;
 
 /// Where the reference comes from (MODEL.md §4).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Excitation {
     /// A whole record, split by FFT beforehand and linearly interpolated between samples
-    /// (shared, so that saving an FMU state does not copy the record).
+    /// (shared, so that saving an FMU state does not copy the record). A simulation that is
+    /// given the only handle keeps just `low` and `high` (it never reads `a`).
     Record(Arc<Reference>),
     /// `a_in` streamed step by step and split causally at `f_split` (Hz).
     Stream { f_split: f64 },
@@ -43,48 +44,137 @@ const BOUNDARY_SNAP: f64 = 1e-6;
 /// How many step lengths keep their discretisation (a run with aligned steps uses one or two).
 const CACHE_SIZE: usize = 8;
 
+/// The record samples a simulation reads (MODEL.md §4 step 5).
+#[derive(Clone, Debug)]
+enum Samples {
+    /// A reference shared with the caller: read in place, nothing copied.
+    Shared(Arc<Reference>),
+    /// A reference handed over to the simulation alone: only the two parts the loop reads are
+    /// kept. The scaled record `a = low + high` is not needed to simulate, and dropping it cuts
+    /// the memory of an FMU instance by a third (16 instead of 24 MiB at 2²⁰ samples).
+    Parts(Arc<Parts>),
+}
+
+#[derive(Debug)]
+struct Parts {
+    dt: f64,
+    low: Vec<f64>,
+    high: Vec<f64>,
+}
+
+impl Samples {
+    fn new(r: Arc<Reference>) -> Self {
+        match Arc::try_unwrap(r) {
+            Ok(Reference { dt, low, high, .. }) => Samples::Parts(Arc::new(Parts { dt, low, high })),
+            Err(shared) => Samples::Shared(shared),
+        }
+    }
+
+    /// `(dt, low, high)`.
+    #[inline]
+    fn get(&self) -> (f64, &[f64], &[f64]) {
+        match self {
+            Samples::Shared(r) => (r.dt, &r.low, &r.high),
+            Samples::Parts(p) => (p.dt, &p.low, &p.high),
+        }
+    }
+
+    /// `N·dt` (as [`Reference::duration`]).
+    fn duration(&self) -> f64 {
+        let (dt, low, _) = self.get();
+        low.len() as f64 * dt
+    }
+}
+
+/// Length of the `[x; w]` buffer of a simulation (≥ `NX + NW`, a power of two so that masked
+/// indices need no bounds check).
+const Z_LEN: usize = 32;
+const _: () = assert!(NX + NW <= Z_LEN && Z_LEN.is_power_of_two());
+
+/// The nonzero entries of `[C | D]`, row by row: `C·x + D·w` is sparse (most outputs are one
+/// state or a short combination; 23 × 18 dense products would be 85 % zeros).
+#[derive(Clone, Debug)]
+struct OutputRows {
+    /// `(column of [x; w], coefficient)`; row `i` is `entries[start[i]..start[i + 1]]`, in
+    /// column order.
+    entries: Vec<(usize, f64)>,
+    start: [usize; NY + 1],
+}
+
+impl OutputRows {
+    fn new(sys: &LinearSystem) -> Self {
+        let n = sys.n_states();
+        let mut entries = Vec::new();
+        let mut start = [0; NY + 1];
+        for i in 0..NY {
+            entries.extend((0..n).map(|j| (j, sys.c[(i, j)])).filter(|e| e.1 != 0.0));
+            entries.extend((0..NW).map(|j| (n + j, sys.d[(i, j)])).filter(|e| e.1 != 0.0));
+            start[i + 1] = entries.len();
+        }
+        OutputRows { entries, start }
+    }
+
+    /// Row `i` of `C·x + D·w`, summed in column order as the dense product is (the left-out
+    /// terms are zeros, so the value is the same to the bit).
+    #[inline]
+    fn eval(&self, i: usize, z: &[f64; Z_LEN]) -> f64 {
+        let mut s = 0.0;
+        for &(j, c) in &self.entries[self.start[i]..self.start[i + 1]] {
+            s += c * z[j & (Z_LEN - 1)];
+        }
+        s
+    }
+}
+
 /// A running closed loop.
 #[derive(Clone, Debug)]
 pub struct Simulation {
     sys: LinearSystem,
-    /// `[C | D]` column-major: all outputs are one matrix–vector product with `[x; w]`, whose
-    /// column-by-column accumulation vectorises (a row-by-row dot product is one long chain of
-    /// dependent additions).
-    output_matrix: Vec<f64>,
-    excitation: Excitation,
-    x: DVector<f64>,
+    outputs: OutputRows,
+    /// `None` when streaming.
+    record: Option<Samples>,
+    /// Number of states.
+    n: usize,
+    /// `[x; w]` (zero-padded): the state, then the inputs at `t` (`inputs_at(t)`), kept up to
+    /// date so that outputs are read straight from it and each step interpolates only at its end.
+    z: [f64; Z_LEN],
     t: f64,
     held: [f64; NW],
     cache: Vec<Discrete>,
-    w0: DVector<f64>,
-    w1: DVector<f64>,
-    scratch: DVector<f64>,
-    dw: DVector<f64>,
 }
 
 impl Simulation {
     /// A loop at rest at `t = 0`: plant `p` controlled with `design`'s gains.
     pub fn new(p: &Params, design: &Design, excitation: Excitation) -> Self {
-        let stream = match &excitation {
-            Excitation::Record(_) => None,
-            Excitation::Stream { f_split } => Some(*f_split),
+        let (stream, record) = match excitation {
+            Excitation::Record(r) => (None, Some(Samples::new(r))),
+            Excitation::Stream { f_split } => (Some(f_split), None),
         };
         let sys = ClosedLoop::new(p, design, stream).linear_system();
         let n = sys.n_states();
-        let output_matrix = sys.c.iter().chain(sys.d.iter()).copied().collect();
-        Simulation {
+        assert!(n + NW <= Z_LEN && n <= NX);
+        let outputs = OutputRows::new(&sys);
+        let mut sim = Simulation {
             sys,
-            output_matrix,
-            excitation,
-            x: DVector::zeros(n),
+            outputs,
+            record,
+            n,
+            z: [0.0; Z_LEN],
             t: 0.0,
             held: [0.0; NW],
             cache: Vec::with_capacity(CACHE_SIZE),
-            w0: DVector::zeros(NW),
-            w1: DVector::zeros(NW),
-            scratch: DVector::zeros(n),
-            dw: DVector::zeros(NW),
-        }
+        };
+        sim.set_w(sim.inputs_at(0.0));
+        sim
+    }
+
+    /// The inputs part of `z`.
+    fn w(&self) -> [f64; NW] {
+        self.z[self.n..self.n + NW].try_into().expect("NW inputs")
+    }
+
+    fn set_w(&mut self, w: [f64; NW]) {
+        self.z[self.n..self.n + NW].copy_from_slice(&w);
     }
 
     /// Current time (s).
@@ -94,24 +184,27 @@ impl Simulation {
 
     /// The state vector (in the order of [`ClosedLoop::states`]).
     pub fn state(&self) -> &[f64] {
-        self.x.as_slice()
+        &self.z[..self.n]
     }
 
     /// Restores a state saved with [`Self::state`] at time `t`; `false` if the length is wrong.
     pub fn restore(&mut self, t: f64, state: &[f64], f_ext: f64, a_in: f64) -> bool {
-        if state.len() != self.x.len() {
+        if state.len() != self.n {
             return false;
         }
-        self.x.copy_from_slice(state);
+        self.z[..self.n].copy_from_slice(state);
         self.t = t;
         self.set_inputs(f_ext, a_in);
+        self.set_w(self.inputs_at(t));
         true
     }
 
     /// The external force (N) and streamed reference (m/s²) held from now on.
     pub fn set_inputs(&mut self, f_ext: f64, a_in: f64) {
-        self.held[Input::FExt as usize] = f_ext;
-        self.held[Input::AIn as usize] = a_in;
+        for (i, v) in [(Input::FExt as usize, f_ext), (Input::AIn as usize, a_in)] {
+            self.held[i] = v;
+            self.z[self.n + i] = v;
+        }
     }
 
     /// The held inputs `(F_ext, a_in)`.
@@ -132,10 +225,7 @@ impl Simulation {
 
     /// Record duration in table time (s), `None` when streaming.
     pub fn duration(&self) -> Option<f64> {
-        match &self.excitation {
-            Excitation::Record(r) => Some(r.duration()),
-            Excitation::Stream { .. } => None,
-        }
+        self.record.as_ref().map(Samples::duration)
     }
 
     /// Advances by `h > 0` seconds.
@@ -149,13 +239,14 @@ impl Simulation {
 
     /// End of the next piece: the next record sample time, or `t_end`.
     fn next_boundary(&self, t_end: f64) -> f64 {
-        let Excitation::Record(r) = &self.excitation else { return t_end };
-        if self.t >= r.duration() {
+        let Some(r) = &self.record else { return t_end };
+        let (dt, low, _) = r.get();
+        if self.t >= low.len() as f64 * dt {
             return t_end;
         }
-        let k = (self.t / r.dt + BOUNDARY_SNAP).floor();
-        let boundary = (k + 1.0) * r.dt;
-        if boundary >= t_end - BOUNDARY_SNAP * r.dt {
+        let k = floor(self.t / dt + BOUNDARY_SNAP);
+        let boundary = (k + 1.0) * dt;
+        if boundary >= t_end - BOUNDARY_SNAP * dt {
             t_end
         } else {
             boundary
@@ -174,49 +265,52 @@ impl Simulation {
                 self.cache.len() - 1
             }
         };
-        fill_inputs(&self.excitation, &self.held, self.t, &mut self.w0);
-        fill_inputs(&self.excitation, &self.held, t_end, &mut self.w1);
-        self.cache[idx].step(&mut self.x, &self.w0, &self.w1, &mut self.scratch, &mut self.dw);
+        let (w0, w1) = (self.w(), self.inputs_at(t_end));
+        let mut dw = [0.0; NW];
+        for ((d, a), b) in dw.iter_mut().zip(&w1).zip(&w0) {
+            *d = a - b;
+        }
+        let x = self.z;
+        let n = self.n;
+        self.cache[idx].step_into(&x[..n], &w0, &dw, &mut self.z[..n]);
         self.t = t_end;
+        self.set_w(w1);
+    }
+
+    /// Inputs at time `t`: the record parts interpolated (zero after the record), the held rest.
+    fn inputs_at(&self, t: f64) -> [f64; NW] {
+        let mut w = self.held;
+        if let Some(r) = &self.record {
+            let (dt, low, high) = r.get();
+            w[Input::ALow as usize] = interpolate(low, dt, t);
+            w[Input::AHigh as usize] = interpolate(high, dt, t);
+        }
+        w
     }
 
     /// Output `o` at the current time (with the inputs held now).
     pub fn output(&self, o: Output) -> f64 {
-        let mut w = [0.0; NW];
-        inputs_at(&self.excitation, &self.held, self.t, &mut w);
-        self.output_row(o as usize, &w)
-    }
-
-    fn output_row(&self, row: usize, w: &[f64; NW]) -> f64 {
-        self.x.iter().chain(w).enumerate().map(|(j, z)| self.output_matrix[j * NY + row] * z).sum()
+        self.outputs.eval(o as usize, &self.z)
     }
 
     /// Every output at the current time, indexed by [`Output`].
     pub fn outputs(&self) -> [f64; NY] {
-        let mut w = [0.0; NW];
-        inputs_at(&self.excitation, &self.held, self.t, &mut w);
         let mut y = [0.0; NY];
-        for (column, z) in self.output_matrix.chunks_exact(NY).zip(self.x.iter().chain(&w)) {
-            for (yi, c) in y.iter_mut().zip(column) {
-                *yi += c * z;
-            }
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = self.outputs.eval(i, &self.z);
         }
         y
     }
 }
 
-fn fill_inputs(e: &Excitation, held: &[f64; NW], t: f64, w: &mut DVector<f64>) {
-    let mut a = [0.0; NW];
-    inputs_at(e, held, t, &mut a);
-    w.copy_from_slice(&a);
-}
-
-/// Inputs at time `t`: the record parts interpolated (zero after the record), the held rest.
-fn inputs_at(e: &Excitation, held: &[f64; NW], t: f64, w: &mut [f64; NW]) {
-    *w = *held;
-    if let Excitation::Record(r) = e {
-        w[Input::ALow as usize] = interpolate(&r.low, r.dt, t);
-        w[Input::AHigh as usize] = interpolate(&r.high, r.dt, t);
+/// `x.floor()`; `as` truncation for `x ≥ 0` (the same value, without the libm call that
+/// baseline x86-64 needs for `floor`).
+#[inline]
+fn floor(x: f64) -> f64 {
+    if (0.0..9.0e15).contains(&x) {
+        (x as u64) as f64
+    } else {
+        x.floor()
     }
 }
 
@@ -224,10 +318,14 @@ fn inputs_at(e: &Excitation, held: &[f64; NW], t: f64, w: &mut [f64; NW]) {
 /// (MODEL.md §4 step 5).
 pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
     let pos = t / dt;
-    if pos < 0.0 {
+    // Also `pos` NaN, which the comparisons below would not catch.
+    if !(pos >= 0.0) {
+        return if pos.is_nan() { f64::NAN } else { 0.0 };
+    }
+    if pos >= s.len() as f64 {
         return 0.0;
     }
-    let k = pos.floor();
+    let k = floor(pos);
     let frac = pos - k;
     let k = k as usize;
     let at = |i: usize| s.get(i).copied().unwrap_or(0.0);
@@ -237,6 +335,33 @@ pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sparse outputs are the dense `C·x + D·w` (summed in column order) to the bit.
+    #[test]
+    fn sparse_outputs_are_the_dense_product() {
+        let p = Params::default();
+        let d = crate::design::design(&p).unwrap();
+        let n = 64;
+        let a: Vec<f64> = (0..n).map(|k| ((k * 7919) % 61) as f64 / 7.0 - 4.0).collect();
+        let reference = Reference { dt: 0.002, a: a.clone(), low: a.iter().map(|v| 0.5 * v).collect(), high: a.iter().map(|v| 0.5 * v).collect() };
+        let mut sim = Simulation::new(&p, &d, Excitation::Record(Arc::new(reference)));
+        sim.set_inputs(1234.5, 0.0);
+        for _ in 0..40 {
+            sim.advance(0.0015);
+            let y = sim.outputs();
+            let w = sim.inputs_at(sim.time());
+            let z: Vec<f64> = sim.state().iter().chain(&w).copied().collect();
+            for i in 0..NY {
+                let mut dense = 0.0;
+                for (j, zj) in z.iter().enumerate() {
+                    let c = if j < sim.sys.n_states() { sim.sys.c[(i, j)] } else { sim.sys.d[(i, j - sim.sys.n_states())] };
+                    dense += c * zj;
+                }
+                assert_eq!(y[i].to_bits(), dense.to_bits(), "output {i}");
+                assert_eq!(sim.output(crate::plant::OUTPUTS[i]).to_bits(), dense.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn interpolation_ramps_to_zero_after_the_record() {

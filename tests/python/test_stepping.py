@@ -32,7 +32,9 @@ def test_communication_step_does_not_change_the_result(fmu, md, outputs):
         assert f"communicationStepSize={h}," in steps[0]
     fine, coarse = runs[1e-3][::10], runs[1e-2]
     np.testing.assert_allclose(fine["time"], coarse["time"], rtol=0, atol=1e-12)
-    for name in outputs:
+    # The capacity checks' running peaks are sampled at the communication points (documented),
+    # so they legitimately depend on the step; every state-derived output must not.
+    for name in (n for n in outputs if not n.endswith("_peak")):
         peak = np.abs(fine[name]).max()
         assert np.abs(fine[name] - coarse[name]).max() <= 1e-9 * peak, name
     assert np.abs(fine["table.a"]).max() > 1  # the default record really drives the table

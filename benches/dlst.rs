@@ -1,0 +1,689 @@
+//! criterion benchmarks of the physics core and the FMU (issue "Performance"); the figures and
+//! how to read them are in `docs/PERFORMANCE.md`.
+//!
+//! ```sh
+//! CARGO_TARGET_DIR=/work/target-bench cargo bench --bench dlst            # everything (~10 min)
+//! CARGO_TARGET_DIR=/work/target-bench cargo bench --bench dlst -- taft/   # one group
+//! ```
+//!
+//! After the benchmarks the binary prints a summary of the criterion medians of this run, the
+//! scaling table (time per sample against the record length) and the memory report (a counting
+//! global allocator: bytes an FMU instance keeps, and its transient peak, with a 2^20-sample
+//! record). `DLST_BENCH_PROFILE=<workload>` runs one workload once, without criterion, for
+//! `valgrind --tool=callgrind --toggle-collect='*profile_*'` (workloads: see [`profile`]).
+//!
+//! Records: Taft (`RSN15_KERN_TAF021.AT2`) from `$DLST_MOTIONS` or `../shared/ground_motions`;
+//! without it the built-in synthetic record is used and a note says so.
+
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput};
+use dlst::case::run_case;
+use dlst::design::design;
+use dlst::fmi::types::*;
+use dlst::params::Params;
+use dlst::plant::Output;
+use dlst::records::{read_record, Record};
+use dlst::signal::{fft_split, Reference, SignalParams};
+use dlst::sim::{Excitation, Simulation};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::ffi::{c_void, CString};
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+// ---------------------------------------------------------------------------------------------
+// Counting allocator: live and peak heap bytes of the whole process (the benchmarks run on one
+// thread). Two relaxed atomic adds per allocation; the timed hot paths do not allocate.
+
+struct Counting;
+
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+fn grew(bytes: usize) {
+    let now = LIVE.fetch_add(bytes, Relaxed) + bytes;
+    PEAK.fetch_max(now, Relaxed);
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let p = System.alloc(l);
+        if !p.is_null() {
+            grew(l.size());
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        let p = System.alloc_zeroed(l);
+        if !p.is_null() {
+            grew(l.size());
+        }
+        p
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        System.dealloc(p, l);
+        LIVE.fetch_sub(l.size(), Relaxed);
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new_size: usize) -> *mut u8 {
+        let q = System.realloc(p, l, new_size);
+        if !q.is_null() {
+            if new_size >= l.size() {
+                grew(new_size - l.size());
+            } else {
+                LIVE.fetch_sub(l.size() - new_size, Relaxed);
+            }
+        }
+        q
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Live bytes now, and the peak is reset to them (so the next [`peak_since`] is relative).
+fn mark() -> usize {
+    let live = LIVE.load(Relaxed);
+    PEAK.store(live, Relaxed);
+    live
+}
+
+fn live() -> usize {
+    LIVE.load(Relaxed)
+}
+
+fn peak() -> usize {
+    PEAK.load(Relaxed)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inputs.
+
+const TAFT: &str = "RSN15_KERN_TAF021.AT2";
+/// Communication step of the FMU runs (s).
+const H: f64 = 1e-3;
+
+fn motions_dir() -> PathBuf {
+    match std::env::var_os("DLST_MOTIONS") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/ground_motions"),
+    }
+}
+
+/// The Taft record and its path, or the built-in synthetic record (path `None`) with a note.
+fn taft() -> (Record, Option<PathBuf>) {
+    let path = motions_dir().join(TAFT);
+    match read_record(&path, None) {
+        Ok(r) => (r, Some(path)),
+        Err(e) => {
+            eprintln!("note: {e}; benchmarking the built-in dlst::synthetic::default_record() instead of Taft");
+            (dlst::synthetic::default_record(), None)
+        }
+    }
+}
+
+/// `record` repeated (and cut) to `n` samples.
+fn tiled(record: &Record, n: usize) -> Record {
+    let accel = record.accel.iter().copied().cycle().take(n).collect();
+    Record { dt: record.dt, accel, name: format!("{} tiled to {n} samples", record.name) }
+}
+
+/// A deterministic broadband signal (xorshift noise) of `n` samples, for the FFT split.
+fn noise(n: usize) -> Vec<f64> {
+    let mut s = 0x9E37_79B9_7F4A_7C15u64;
+    (0..n)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect()
+}
+
+fn reference(record: &Record) -> Arc<Reference> {
+    Arc::new(Reference::from_record(record, &SignalParams::default()).unwrap())
+}
+
+fn simulation(p: &Params, r: &Arc<Reference>) -> Simulation {
+    Simulation::new(p, &design(p).unwrap(), Excitation::Record(r.clone()))
+}
+
+/// Number of `H` steps that cover `duration`.
+fn steps(duration: f64) -> usize {
+    (duration / H).round() as usize
+}
+
+// ---------------------------------------------------------------------------------------------
+// The FMU through its C API: the `extern "C"` functions of the rlib, called directly.
+
+/// The no-op logger. Stable Rust cannot define a variadic function: this one has the fixed
+/// arguments only and is transmuted to the variadic `fmi2CallbackLogger` (ABI-compatible on
+/// x86-64 System V and AArch64 Linux; see `src/fmi/export_tests.rs`).
+unsafe extern "C" fn noop_logger(
+    _env: fmi2ComponentEnvironment,
+    _name: fmi2String,
+    _status: fmi2Status,
+    _category: fmi2String,
+    _message: fmi2String,
+) {
+}
+
+type FixedLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+fn callbacks() -> fmi2CallbackFunctions {
+    // SAFETY: see `noop_logger`.
+    let logger =
+        unsafe { std::mem::transmute::<FixedLogger, unsafe extern "C" fn(_, _, _, _, _, ...)>(noop_logger) };
+    fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut::<c_void>(),
+    }
+}
+
+/// Value reference of FMU variable `name` (positions in the variable table, 1-based).
+fn vr(name: &str) -> fmi2ValueReference {
+    let i = dlst::fmi::variables::variables().iter().position(|v| v.name == name);
+    i.unwrap_or_else(|| panic!("no FMU variable {name}")) as fmi2ValueReference + 1
+}
+
+/// The outputs a master reads after each step.
+const READ: [&str; 4] = ["table.a", "table.u", "lower.a", "relative.u"];
+
+/// An initialised FMU instance (freed on drop).
+struct Fmu {
+    c: fmi2Component,
+    t: f64,
+    out_vrs: [fmi2ValueReference; READ.len()],
+}
+
+impl Fmu {
+    /// Instantiate → `signal.file` (empty: built-in record) → setup → initialisation → ready.
+    fn new(file: &str) -> Fmu {
+        let cb = callbacks();
+        let guid = CString::new(dlst::fmi::variables::guid()).unwrap();
+        unsafe {
+            let c = dlst::fmi2Instantiate(c"bench".as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+            assert!(!c.is_null(), "fmi2Instantiate failed");
+            let file = CString::new(file).unwrap();
+            let file_vr = vr("signal.file");
+            assert_eq!(dlst::fmi2SetString(c, &file_vr, 1, &file.as_ptr()), fmi2OK);
+            assert_eq!(dlst::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(dlst::fmi2EnterInitializationMode(c), fmi2OK);
+            assert_eq!(dlst::fmi2ExitInitializationMode(c), fmi2OK);
+            Fmu { c, t: 0.0, out_vrs: READ.map(vr) }
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self) {
+        let status = unsafe { dlst::fmi2DoStep(self.c, self.t, H, fmi2True) };
+        debug_assert_eq!(status, fmi2OK);
+        black_box(status);
+        self.t += H;
+    }
+
+    #[inline(always)]
+    fn read(&self) -> [f64; READ.len()] {
+        let mut y = [0.0; READ.len()];
+        let status = unsafe { dlst::fmi2GetReal(self.c, self.out_vrs.as_ptr(), READ.len(), y.as_mut_ptr()) };
+        debug_assert_eq!(status, fmi2OK);
+        y
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe {
+            dlst::fmi2Terminate(self.c);
+            dlst::fmi2FreeInstance(self.c);
+        }
+    }
+}
+
+fn file_of(path: &Option<PathBuf>) -> String {
+    path.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+}
+
+/// A whole run through the C API: instantiate, initialise, `n` steps of `H` reading [`READ`]
+/// after each, free. Returns the last outputs.
+fn fmu_run(file: &str, n: usize) -> [f64; READ.len()] {
+    let mut fmu = Fmu::new(file);
+    let mut y = [0.0; READ.len()];
+    for _ in 0..n {
+        fmu.step();
+        y = fmu.read();
+    }
+    y
+}
+
+/// The same run through the Rust API: a prepared simulation stepped by `H`, reading the same
+/// outputs.
+fn sim_run(p: &Params, r: &Arc<Reference>, n: usize) -> [f64; READ.len()] {
+    let mut sim = simulation(p, r);
+    let mut y = [0.0; READ.len()];
+    for _ in 0..n {
+        sim.advance(H);
+        y = [Output::TableA, Output::TableU, Output::LowerA, Output::RelativeU].map(|o| sim.output(o));
+    }
+    y
+}
+
+/// Bare simulation sample by sample (what `run_case` does without the reference, design and
+/// metrics): advance one record step and take every output.
+fn sim_samples(p: &Params, r: &Arc<Reference>) -> f64 {
+    let mut sim = simulation(p, r);
+    let mut acc = 0.0;
+    for k in 0..r.low.len() {
+        if k > 0 {
+            sim.advance(r.dt);
+        }
+        acc += sim.outputs()[Output::TableA as usize];
+    }
+    acc
+}
+
+// ---------------------------------------------------------------------------------------------
+// Benchmarks.
+
+fn tvc_design(c: &mut Criterion) {
+    let p = Params::default();
+    c.bench_function("tvc_design", |b| b.iter(|| design(black_box(&p)).unwrap()));
+}
+
+fn fft(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fft_split");
+    for bits in [14, 20] {
+        let n = 1usize << bits;
+        let a = noise(n);
+        g.throughput(Throughput::Elements(n as u64));
+        if bits == 20 {
+            g.sample_size(20);
+        }
+        g.bench_with_input(BenchmarkId::from_parameter(n), &a, |b, a| b.iter(|| fft_split(black_box(a), 0.002, 15.0)));
+    }
+    g.finish();
+}
+
+fn taft_case(c: &mut Criterion) {
+    let (record, path) = taft();
+    let p = Params::default();
+    let r = reference(&record);
+    let file = file_of(&path);
+    let n = steps(r.duration());
+    let mut g = c.benchmark_group("taft");
+    // Record → reference → design → stability → simulation at the record's samples → metrics.
+    g.bench_function("run_case", |b| b.iter(|| run_case(&p, &SignalParams::default(), black_box(&record)).unwrap()));
+    // Prepared reference: Simulation::new + every record sample, all outputs.
+    g.bench_function("simulation", |b| b.iter(|| sim_samples(&p, black_box(&r))));
+    // Prepared reference: Simulation::new + 1 ms steps reading 4 outputs (the C API run's work).
+    g.bench_function("simulation_1ms", |b| b.iter(|| sim_run(&p, black_box(&r), n)));
+    // C API: instantiate, read the record file, design, initialise, 1 ms DoSteps + GetReal(4), free.
+    g.bench_function("fmu_c_api_1ms", |b| b.iter(|| fmu_run(black_box(&file), n)));
+    g.finish();
+}
+
+/// `iter_custom` over a run of `n` steps that is restarted (untimed) when it reaches the end:
+/// every timed step is a step of the Taft run, as in a real run.
+fn restarted<S>(n: usize, mut fresh: impl FnMut() -> S, mut step: impl FnMut(&mut S)) -> impl FnMut(u64) -> Duration {
+    let mut state = fresh();
+    let mut k = 0;
+    move |iters| {
+        let mut total = Duration::ZERO;
+        let mut left = iters as usize;
+        while left > 0 {
+            if k == n {
+                state = fresh();
+                k = 0;
+            }
+            let chunk = left.min(n - k);
+            let start = Instant::now();
+            for _ in 0..chunk {
+                step(&mut state);
+            }
+            total += start.elapsed();
+            k += chunk;
+            left -= chunk;
+        }
+        total
+    }
+}
+
+fn one_step(c: &mut Criterion) {
+    let (record, path) = taft();
+    let p = Params::default();
+    let r = reference(&record);
+    let file = file_of(&path);
+    let n = steps(r.duration());
+    let mut g = c.benchmark_group("step");
+    g.bench_function("advance_1ms", |b| b.iter_custom(restarted(n, || simulation(&p, &r), |s| s.advance(black_box(H)))));
+    g.bench_function("fmi2DoStep_1ms", |b| b.iter_custom(restarted(n, || Fmu::new(&file), |f| f.step())));
+    g.bench_function("fmi2DoStep_1ms+GetReal4", |b| {
+        b.iter_custom(restarted(
+            n,
+            || Fmu::new(&file),
+            |f| {
+                f.step();
+                black_box(f.read());
+            },
+        ))
+    });
+    g.finish();
+}
+
+/// Record lengths of the scaling group.
+const SCALING_BITS: std::ops::RangeInclusive<u32> = 12..=20;
+
+fn scaling(c: &mut Criterion) {
+    let (record, _) = taft();
+    let p = Params::default();
+    let mut g = c.benchmark_group("scaling");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
+    for bits in SCALING_BITS {
+        let n = 1usize << bits;
+        let rec = tiled(&record, n);
+        g.throughput(Throughput::Elements(n as u64));
+        // Reference only (PGA scaling, compression, FFT split: n log n).
+        g.bench_with_input(BenchmarkId::new("reference", n), &rec, |b, rec| {
+            b.iter(|| Reference::from_record(black_box(rec), &SignalParams::default()).unwrap())
+        });
+        // The whole case (dropping the result, 184 bytes per sample, outside the timing).
+        g.bench_with_input(BenchmarkId::new("run_case", n), &rec, |b, rec| {
+            b.iter_batched(|| (), |_| run_case(&p, &SignalParams::default(), black_box(rec)).unwrap(), BatchSize::PerIteration)
+        });
+    }
+    g.finish();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Summary of this run's criterion medians (read back from criterion's estimates.json).
+
+fn criterion_dir() -> PathBuf {
+    if let Some(h) = std::env::var_os("CRITERION_HOME") {
+        return PathBuf::from(h);
+    }
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target"));
+    target.join("criterion")
+}
+
+/// Median (ns) of benchmark `id` ("group/function/param") if it was measured by this process.
+fn median_ns(id: &str, since: SystemTime) -> Option<f64> {
+    let path = criterion_dir().join(id).join("new/estimates.json");
+    let fresh = std::fs::metadata(&path).ok()?.modified().ok()? >= since;
+    let text = std::fs::read_to_string(&path).ok()?;
+    let median = &text[text.find("\"median\"")?..];
+    let value = &median[median.find("\"point_estimate\":")? + "\"point_estimate\":".len()..];
+    let end = value.find([',', '}'])?;
+    fresh.then(|| value[..end].trim().parse().ok()).flatten()
+}
+
+fn fmt_time(ns: f64) -> String {
+    if ns >= 1e6 {
+        format!("{:.3} ms", ns / 1e6)
+    } else if ns >= 1e3 {
+        format!("{:.3} µs", ns / 1e3)
+    } else {
+        format!("{ns:.1} ns")
+    }
+}
+
+fn summary(since: SystemTime, taft_duration: f64) {
+    let ids = [
+        "tvc_design",
+        "fft_split/16384",
+        "fft_split/1048576",
+        "taft/run_case",
+        "taft/simulation",
+        "taft/simulation_1ms",
+        "taft/fmu_c_api_1ms",
+        "step/advance_1ms",
+        "step/fmi2DoStep_1ms",
+        "step/fmi2DoStep_1ms+GetReal4",
+    ];
+    let found: Vec<_> = ids.iter().filter_map(|id| median_ns(id, since).map(|m| (*id, m))).collect();
+    if found.is_empty() {
+        return;
+    }
+    println!("\n== criterion medians of this run ==");
+    for (id, m) in &found {
+        let rt = if id.starts_with("taft/") { format!("  ({:.0}× real time)", taft_duration * 1e9 / m) } else { String::new() };
+        println!("{id:<32} {:>12}{rt}", fmt_time(*m));
+    }
+    let get = |id| found.iter().find(|(i, _)| *i == id).map(|(_, m)| *m);
+    if let (Some(d), Some(a)) = (get("step/fmi2DoStep_1ms"), get("step/advance_1ms")) {
+        println!("DoStep overhead beyond Simulation::advance: {}", fmt_time(d - a));
+    }
+    if let (Some(f), Some(s)) = (get("taft/fmu_c_api_1ms"), get("taft/simulation_1ms")) {
+        println!("C API run − Rust API run (same steps and reads): {}", fmt_time(f - s));
+    }
+}
+
+fn scaling_table(since: SystemTime) {
+    let rows: Vec<_> = SCALING_BITS
+        .map(|b| {
+            let n = 1usize << b;
+            (b, n, median_ns(&format!("scaling/reference/{n}"), since), median_ns(&format!("scaling/run_case/{n}"), since))
+        })
+        .filter(|r| r.2.is_some() || r.3.is_some())
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let per = |t: Option<f64>, n: usize| t.map_or("–".to_string(), |t| format!("{:.1} ns", t / n as f64));
+    let tot = |t: Option<f64>| t.map_or("–".to_string(), fmt_time);
+    println!("\n== scaling (repeated Taft, dt = 2 ms table time; criterion medians) ==");
+    println!("| samples | reference (split) | per sample | per sample / log2 n | run_case | per sample |");
+    println!("|---|---|---|---|---|---|");
+    for (b, n, r, c) in rows {
+        let per_log = r.map_or("–".to_string(), |t| format!("{:.2} ns", t / n as f64 / b as f64));
+        println!("| 2^{b} = {n} | {} | {} | {per_log} | {} | {} |", tot(r), per(r, n), tot(c), per(c, n));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Memory (counting allocator).
+
+fn mib(b: usize) -> String {
+    format!("{:.3} MiB ({:.3} MB)", b as f64 / (1 << 20) as f64, b as f64 / 1e6)
+}
+
+/// Writes `record` as a PEER .AT2 file (values in g) to the temporary directory.
+fn write_at2(record: &Record, name: &str) -> PathBuf {
+    use std::io::Write;
+    let path = std::env::temp_dir().join(name);
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    writeln!(f, "PEER NGA STRONG MOTION DATABASE RECORD\n{}\nACCELERATION TIME SERIES IN UNITS OF G", record.name).unwrap();
+    writeln!(f, "NPTS= {:>7}, DT= {:.4} SEC", record.accel.len(), record.dt).unwrap();
+    for chunk in record.accel.chunks(5) {
+        for a in chunk {
+            write!(f, " {:15.7E}", a / dlst::records::G).unwrap();
+        }
+        writeln!(f).unwrap();
+    }
+    drop(f);
+    path
+}
+
+fn vm_rss_kib() -> Option<usize> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn memory_report() {
+    let (record, _) = taft();
+    let n = 1usize << 20;
+    let big = tiled(&record, n);
+    let file = write_at2(&big, "dlst-bench-2p20.AT2");
+    drop(big);
+    let file_s = file.display().to_string();
+    println!("\n== memory, {n}-sample record (counting allocator; MiB = 2^20 bytes) ==");
+
+    // One FMU instance: instantiate → signal.file → initialise (reads and splits the record).
+    // The first one also makes the FFT plans of this length, which `src/fft.rs` keeps in a
+    // per-thread planner (shared by every later instance on the thread, never freed).
+    for which in ["first (cold: makes the FFT plans)", "second (warm)"] {
+        let before = mark();
+        let mut fmu = Fmu::new(&file_s);
+        let (init_live, init_peak) = (live() - before, peak() - before);
+        for _ in 0..1000 {
+            fmu.step();
+            black_box(fmu.read());
+        }
+        let run_live = live() - before;
+        drop(fmu);
+        let cached = live() as isize - before as isize;
+        println!("FMU instance, {which}:");
+        println!("  kept after initialisation  {}", mib(init_live));
+        println!("  kept after 1000 steps      {}", mib(run_live));
+        println!("  of which kept by the process after fmi2FreeInstance (FFT plans) {}", mib(cached.max(0) as usize));
+        println!("  => the instance itself     {}", mib(run_live - cached.max(0) as usize));
+        println!("  transient peak during initialisation {}", mib(init_peak));
+    }
+
+    // Several instances at once (a coupled run or a sweep in one process).
+    let rss0 = vm_rss_kib();
+    let before = mark();
+    let k = 4;
+    let fmus: Vec<_> = (0..k).map(|_| Fmu::new(&file_s)).collect();
+    let per = (live() - before) / k;
+    let rss = vm_rss_kib().zip(rss0).map(|(a, b)| (a - b) * 1024 / k);
+    println!("{k} instances at once: heap {} per instance; RSS growth {} per instance", mib(per), rss.map_or("?".into(), mib));
+    drop(fmus);
+
+    // Rust API: the simulation of a prepared reference, and one whole case.
+    let big = tiled(&record, n);
+    let before = mark();
+    let r = reference(&big);
+    let ref_live = live() - before;
+    let ref_peak = peak() - before;
+    let sim = simulation(&Params::default(), &r);
+    let sim_live = live() - before - ref_live;
+    println!("Reference (Rust API): {} kept, {} transient peak; Simulation without it: {}", mib(ref_live), mib(ref_peak), mib(sim_live));
+    drop((sim, r));
+    let before = mark();
+    let result = run_case(&Params::default(), &SignalParams::default(), &big).unwrap();
+    println!("run_case: result {} (samples: {} B/sample), peak {}", mib(live() - before), std::mem::size_of::<[f64; dlst::plant::NY]>(), mib(peak() - before));
+    drop(result);
+    let _ = std::fs::remove_file(&file);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Single workloads for callgrind (instruction counts do not depend on the machine's load).
+
+#[inline(never)]
+fn profile_run_case(record: &Record) {
+    black_box(run_case(&Params::default(), &SignalParams::default(), record).unwrap());
+}
+
+#[inline(never)]
+fn profile_simulation(r: &Arc<Reference>) {
+    black_box(sim_samples(&Params::default(), r));
+}
+
+#[inline(never)]
+fn profile_fmu(file: &str, n: usize) {
+    black_box(fmu_run(file, n));
+}
+
+#[inline(never)]
+fn profile_sim_1ms(r: &Arc<Reference>, n: usize) {
+    black_box(sim_run(&Params::default(), r, n));
+}
+
+#[inline(never)]
+fn profile_advance(sim: &mut Simulation, n: usize) {
+    for _ in 0..n {
+        sim.advance(black_box(H));
+    }
+}
+
+#[inline(never)]
+fn profile_dostep(fmu: &mut Fmu, n: usize) {
+    for _ in 0..n {
+        fmu.step();
+    }
+}
+
+#[inline(never)]
+fn profile_fft(a: &[f64]) {
+    black_box(fft_split(a, 0.002, 15.0));
+}
+
+#[inline(never)]
+fn profile_design() {
+    black_box(design(&Params::default()).unwrap());
+}
+
+/// `DLST_BENCH_PROFILE=case|simulation|fmu|sim_1ms|advance|dostep|fft14|fft20|design`: one
+/// workload once, inside a `profile_*` function (callgrind `--toggle-collect='*profile_*'`).
+/// `advance` and `dostep` are the 1 ms steps of a whole Taft run on a prepared instance.
+fn profile(what: &str) {
+    let (record, path) = taft();
+    let p = Params::default();
+    let r = reference(&record);
+    let file = file_of(&path);
+    let n = steps(r.duration());
+    match what {
+        "case" => profile_run_case(&record),
+        "simulation" => profile_simulation(&r),
+        "fmu" => profile_fmu(&file, n),
+        "sim_1ms" => profile_sim_1ms(&r, n),
+        "advance" => profile_advance(&mut simulation(&p, &r), n),
+        "dostep" => profile_dostep(&mut Fmu::new(&file), n),
+        "fft14" => profile_fft(&noise(1 << 14)),
+        "fft20" => profile_fft(&noise(1 << 20)),
+        "design" => profile_design(),
+        other => panic!("unknown DLST_BENCH_PROFILE workload {other}"),
+    }
+    println!("{what}: {n} steps of {H} s (Taft duration {} s)", r.duration());
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// The benchmark-name filter given on the command line, if any (criterion's own parsing).
+fn filter() -> Option<String> {
+    const WITH_VALUE: &[&str] = &[
+        "--save-baseline", "-s", "--baseline", "-b", "--baseline-lenient", "--load-baseline", "--measurement-time",
+        "--sample-size", "--warm-up-time", "--profile-time", "--nresamples", "--noise-threshold", "--confidence-level",
+        "--significance-level", "--plotting-backend", "--output-format", "--color", "-c", "--format", "--logfile",
+    ];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if WITH_VALUE.contains(&a.as_str()) {
+            args.next();
+        } else if !a.starts_with('-') {
+            return Some(a);
+        }
+    }
+    None
+}
+
+fn main() {
+    if let Ok(what) = std::env::var("DLST_BENCH_PROFILE") {
+        profile(&what);
+        return;
+    }
+    let since = SystemTime::now();
+    let mut c = Criterion::default().configure_from_args();
+    tvc_design(&mut c);
+    fft(&mut c);
+    taft_case(&mut c);
+    one_step(&mut c);
+    scaling(&mut c);
+    c.final_summary();
+    // Reports only under `cargo bench` (criterion's test mode runs each benchmark once).
+    if std::env::args().any(|a| a == "--bench") {
+        let (record, _) = taft();
+        summary(since, Reference::from_record(&record, &SignalParams::default()).unwrap().duration());
+        scaling_table(since);
+        if filter().is_none_or(|f| "memory".contains(f.as_str()) || f.contains("memory")) {
+            memory_report();
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! `dlst`: the command-line tool of the DLST / EHST model (MODEL.md).
+//!
+//! - `dlst run`: one case → CSV of every output over time + the metrics of MODEL.md §6;
+//! - `dlst cases`: cases 1–11 of MODEL.md §8 × records × variants, in parallel → one tidy CSV;
+//! - `dlst design`: the TVC design of each loop and the coupled closed-loop stability;
+//! - `dlst params`: the parameters `--set` accepts (the FMU's, from its variable table).
+//!
+//! Exit codes: 0 success; 2 the command line cannot be understood (unknown option or parameter,
+//! a value that is not a number / not an item, a name given twice); 1 the model refuses the
+//! values (non-physical parameter, infeasible design, unstable loop, unreadable record, I/O).
+
+#[path = "dlst/cases.rs"]
+mod cases;
+#[path = "dlst/design.rs"]
+mod design;
+#[path = "dlst/motions.rs"]
+mod motions;
+#[path = "dlst/report.rs"]
+mod report;
+#[path = "dlst/run.rs"]
+mod run;
+#[path = "dlst/settings.rs"]
+mod settings;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use settings::Setting;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Why the command failed; the variant decides the exit code.
+#[derive(Debug)]
+pub enum Fail {
+    /// The command line cannot be understood (exit code 2).
+    Usage(String),
+    /// The model refuses the values or the run cannot be done (exit code 1).
+    Model(String),
+}
+
+const ABOUT: &str = "Double-layer shaking table (DLST) and conventional table (EHST) model of Pan et al. 2022 \
+                     (MODEL.md): runs, parameter studies and TVC design";
+
+const LONG_ABOUT: &str = "\
+Double-layer shaking table (DLST) and conventional electrohydraulic shaking table (EHST) model of
+Pan, Guo, Kang, Wang & Han (2022), as specified in MODEL.md; the same physics as DLST.fmu.
+
+Parameters are the FMU's: any of them is set by name with --set NAME=VALUE (see `dlst params`);
+the defaults are the reconstruction of MODEL.md §7. Records: a PEER .AT2 file, a two-column CSV
+(time s, acceleration m/s2), a one-column file with --set signal.dt=..., one of the records of
+MODEL.md §8 by name (taft, loma-prieta, el-centro, kobe; looked up in --motions, $DLST_MOTIONS or
+../shared/ground_motions), or `builtin` (the synthetic Kanai-Tajimi record, the default).
+
+Exit codes: 0 success; 2 the command line cannot be understood (unknown option or parameter, a
+value that is not a number or not an item, a name given twice); 1 the model refuses the values
+(non-physical parameter, infeasible design, unstable closed loop, unreadable record, I/O error).";
+
+#[derive(Parser, Debug)]
+#[command(name = "dlst", version, about = ABOUT, long_about = LONG_ABOUT, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one case: CSV of every output over time, metrics of MODEL.md §6 on stdout
+    #[command(long_about = "\
+Run one case: write a CSV of every output over time (columns `time` and every output of
+INTERFACE.md, SI units, one row per reference sample t_k = k*dt, dt = record dt / compression)
+and print the metrics of MODEL.md §6: E of the specimen table (DLST upper or EHST) against ref.a
+and of the DLST lower table against ref.a_low, the time-domain NRMSE, the peak error, and the
+stroke, force, flow and spool demands of each actuator against its capacities.
+
+An unstable parameter set is refused with its eigenvalue (exit code 1), never run.
+
+Examples:
+  dlst run --record taft --out taft.csv
+  dlst run --record taft --layout ehst
+  dlst run --record /path/RSN15_KERN_TAF021.AT2 --strategy 2 --set m2=20000 --set tvc.omega_a=40
+  dlst run --record taft --case 4 --metrics-csv row.csv")]
+    Run(RunArgs),
+    /// Cases 1-11 of MODEL.md §8 × records × variants, in parallel, into one tidy CSV of metrics
+    #[command(long_about = "\
+Run cases 1-11 of MODEL.md §8 (1-5: m2/m1 = 0.25, 0.5, 1, 2, 4 with m1 fixed; 6-9: k_iso/k0 =
+0.25, 0.5, 2, 4 at ratio 1; 10, 11: case 3 with c = 1 and 2.5; case 3 is c = 5) on each record, for
+each variant: s1 (strategy 1, base compensation on), s1-nobc (strategy 1 without base
+compensation), s2 (strategy 2) and ehst (the conventional table of mass m1 + m2).
+
+The runs go in parallel (rayon) with a progress bar on stderr (hidden when stderr is not a
+terminal). The CSV has one row per case × record × variant, in that order; a run that cannot be
+done is a row too: status `unstable` with the offending eigenvalue (max_real_part,
+eigenvalue_im), or `infeasible` / `error` with the message. The columns are listed in
+docs/README-cli.md; metrics are in SI units and fractions (E = 0.0121 is 1.21 %).
+
+--set changes the base parameters of every case; the cases then set m2 = ratio × m1,
+isolation.k = ratio × (base isolation.k) and, in cases 10 and 11, signal.compression.
+
+Examples:
+  dlst cases --out cases.csv
+  dlst cases --records taft --cases 1-5 --variants s1,s2
+  dlst cases --records builtin --cases 3 --set tvc.omega_a=40")]
+    Cases(CasesArgs),
+    /// TVC design of each loop (ωh, ζh, ωb, ωc, gains, poles, bandwidth) and coupled stability
+    #[command(long_about = "\
+Print the TVC design of MODEL.md §3 for each loop of the layout (EHST: one loop of mass m1 + m2;
+DLST: lower loop of mass m1, upper loop of mass m2): the hydraulic natural frequency and damping,
+the valve frequency, the open-loop gain, ωb and ωc, the six gains, the closed-loop poles and the
+-3 dB bandwidth of the tracking response (computed numerically), then the coupled closed loop's
+largest eigenvalue real part (stable when negative) and all its eigenvalues.
+
+Names are the FMU's calculated parameters (lower.omega_h, upper.Kafb, closedLoop.maxRealPart...)
+and the values are read from the FMU model. An infeasible design (no positive ωb, ωc) is an error
+(exit code 1).
+
+Examples:
+  dlst design
+  dlst design --layout ehst
+  dlst design --set m2=40000 --strategy 2")]
+    Design(DesignArgs),
+    /// List the parameters --set accepts, with defaults, units and meaning
+    Params,
+}
+
+/// Layout shortcut (`--set layout=...`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LayoutArg {
+    /// Conventional single table of mass m1 + m2 (layout = 1)
+    #[value(alias = "1")]
+    Ehst,
+    /// Double-layer table (layout = 2)
+    #[value(alias = "2")]
+    Dlst,
+}
+
+impl LayoutArg {
+    pub fn fmu_value(self) -> &'static str {
+        match self {
+            LayoutArg::Ehst => "1",
+            LayoutArg::Dlst => "2",
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            LayoutArg::Ehst => "ehst",
+            LayoutArg::Dlst => "dlst",
+        }
+    }
+}
+
+/// Strategy shortcut (`--set strategy=...`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StrategyArg {
+    /// Upper table tracks the whole record with absolute feedback (MODEL.md §5)
+    #[value(name = "1")]
+    One,
+    /// Upper table tracks the high-frequency part with relative feedback
+    #[value(name = "2")]
+    Two,
+}
+
+impl StrategyArg {
+    pub fn fmu_value(self) -> &'static str {
+        match self {
+            StrategyArg::One => "1",
+            StrategyArg::Two => "2",
+        }
+    }
+}
+
+fn set_help() -> String {
+    format!(
+        "Set an FMU parameter by name (repeatable), e.g. --set m2=20000 --set lower.Kq=0.02 --set \
+         layout=EHST. Reals take a number, enumerations their number or item name, Booleans true/false. \
+         --set is applied after the defaults of MODEL.md §7 and together with the shortcut options (a \
+         name given twice is an error); `dlst params` lists defaults, units and meaning. Names:\n{}",
+        settings::names_for_help()
+    )
+}
+
+/// Options that define the model (shared by run and design).
+#[derive(Args, Debug)]
+pub struct ModelArgs {
+    /// Table layout (shortcut for --set layout=...)
+    #[arg(long, value_enum)]
+    pub layout: Option<LayoutArg>,
+    /// DLST control strategy (shortcut for --set strategy=...)
+    #[arg(long, value_enum)]
+    pub strategy: Option<StrategyArg>,
+    /// Strategy 1 without base-motion compensation (shortcut for --set baseCompensation=false)
+    #[arg(long)]
+    pub no_base_compensation: bool,
+    /// Set an FMU parameter by name (repeatable); `dlst params` lists them
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = settings::parse_set, long_help = set_help())]
+    pub set: Vec<Setting>,
+}
+
+impl ModelArgs {
+    /// The shortcut options as settings, followed by `--set` in the order given.
+    pub fn settings(&self) -> Vec<Setting> {
+        let mut s = Vec::new();
+        if let Some(l) = self.layout {
+            s.push(Setting::new("layout", l.fmu_value(), format!("--layout {}", l.name())));
+        }
+        if let Some(st) = self.strategy {
+            s.push(Setting::new("strategy", st.fmu_value(), format!("--strategy {}", st.fmu_value())));
+        }
+        if self.no_base_compensation {
+            s.push(Setting::new("baseCompensation", "false", "--no-base-compensation"));
+        }
+        s.extend(self.set.iter().cloned());
+        s
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Record: a file (.AT2, time/acceleration CSV), taft, loma-prieta, el-centro, kobe, or builtin
+    #[arg(short, long, value_name = "RECORD")]
+    pub record: Option<String>,
+    /// Apply case N of MODEL.md §8 (1-11) on top of the parameters
+    #[arg(long, value_name = "N")]
+    pub case: Option<u32>,
+    /// Where to write the time-series CSV ("-" = stdout; the metrics then go to stderr)
+    #[arg(short, long, value_name = "FILE", default_value = "dlst-run.csv")]
+    pub out: PathBuf,
+    /// Also write the metrics as one CSV row with the columns of `dlst cases`
+    #[arg(long, value_name = "FILE")]
+    pub metrics_csv: Option<PathBuf>,
+    /// Folder of the named records [default: $DLST_MOTIONS, else ../shared/ground_motions]
+    #[arg(long, value_name = "DIR")]
+    pub motions: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CasesArgs {
+    /// Comma-separated records: taft, loma-prieta, el-centro, kobe, builtin, or file paths
+    #[arg(long, value_name = "LIST", default_value = "taft,loma-prieta,el-centro,kobe")]
+    pub records: String,
+    /// Cases to run: numbers and ranges, e.g. 1-5,10
+    #[arg(long, value_name = "LIST", default_value = "1-11")]
+    pub cases: String,
+    /// Variants to run: s1, s1-nobc, s2, ehst
+    #[arg(long, value_name = "LIST", default_value = "s1,s1-nobc,s2,ehst")]
+    pub variants: String,
+    /// Where to write the metrics CSV ("-" = stdout)
+    #[arg(short, long, value_name = "FILE", default_value = "dlst-cases.csv")]
+    pub out: PathBuf,
+    /// Worker threads [default: one per CPU]
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(usize))]
+    pub jobs: Option<usize>,
+    /// Do not draw the progress bar
+    #[arg(long)]
+    pub no_progress: bool,
+    /// Folder of the named records [default: $DLST_MOTIONS, else ../shared/ground_motions]
+    #[arg(long, value_name = "DIR")]
+    pub motions: Option<PathBuf>,
+    /// Set a base parameter of every case by FMU name (repeatable); `dlst params` lists them
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = settings::parse_set, long_help = set_help())]
+    pub set: Vec<Setting>,
+}
+
+#[derive(Args, Debug)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Writes `bytes` to `path` (`-` = stdout), with the path in the error.
+pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
+    if path.as_os_str() == "-" {
+        let mut out = std::io::stdout().lock();
+        return out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| Fail::Model(format!("cannot write to stdout: {e}")));
+    }
+    std::fs::write(path, bytes).map_err(|e| Fail::Model(format!("cannot write {}: {e}", path.display())))
+}
+
+fn design_main(args: &DesignArgs) -> Result<(), Fail> {
+    let sets = args.model.settings();
+    let config = cases::base_config(&sets)?;
+    settings::validate(&config)?;
+    print!("{}", design::text(&config)?);
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(a) => run::main(a),
+        Command::Cases(a) => cases::main(a),
+        Command::Design(a) => design_main(a),
+        Command::Params => {
+            print!("{}", settings::list());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Fail::Usage(m)) => {
+            eprintln!("error: {m}\n\nFor more information, try '--help'.");
+            ExitCode::from(2)
+        }
+        Err(Fail::Model(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
+        }
+    }
+}

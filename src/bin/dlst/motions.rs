@@ -1,0 +1,89 @@
+//! Record names: the four records of MODEL.md §8 by short name, the built-in synthetic record,
+//! or any file path.
+
+use crate::Fail;
+use dlst::records::{read_record, Record};
+use std::path::{Path, PathBuf};
+
+/// The records of MODEL.md §8: short name, aliases, file name in the ground-motion folder.
+pub const KNOWN: &[(&str, &[&str], &str)] = &[
+    ("taft", &["taft"], "RSN15_KERN_TAF021.AT2"),
+    ("loma-prieta", &["loma-prieta", "lomaprieta", "loma"], "RSN753_LOMAP_CLS000-hor1.AT2"),
+    ("el-centro", &["el-centro", "elcentro"], "RSN6_IMPVALL.I_I-ELC180.AT2"),
+    ("kobe", &["kobe"], "RSN1106_KOBE_KJM000.AT2"),
+];
+
+/// The name of the built-in synthetic Kanai–Tajimi record.
+pub const BUILTIN: &str = "builtin";
+
+/// Where the named records are: `--motions`, else `$DLST_MOTIONS`, else `../shared/ground_motions`
+/// (from the working directory, then from the source tree the binary was built in).
+pub fn motions_dir(explicit: Option<&Path>) -> PathBuf {
+    if let Some(dir) = explicit {
+        return dir.to_path_buf();
+    }
+    if let Some(dir) = std::env::var_os("DLST_MOTIONS") {
+        return PathBuf::from(dir);
+    }
+    let cwd = PathBuf::from("../shared/ground_motions");
+    if cwd.is_dir() {
+        return cwd;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/ground_motions")
+}
+
+/// A record to run: its short name (for the CSV) and where it comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Source {
+    /// `taft`, …, `builtin`, or the path as given.
+    pub label: String,
+    /// `None` = built-in.
+    pub path: Option<PathBuf>,
+}
+
+/// Resolves a record argument: `builtin`, a known short name (in `dir`), or a path.
+pub fn resolve(arg: &str, dir: &Path) -> Result<Source, Fail> {
+    let key = arg.trim();
+    if key.eq_ignore_ascii_case(BUILTIN) || key.is_empty() {
+        return Ok(Source { label: BUILTIN.into(), path: None });
+    }
+    if let Some((name, _, file)) = KNOWN.iter().find(|(_, aliases, _)| aliases.iter().any(|a| a.eq_ignore_ascii_case(key))) {
+        // A file of that name in the working directory wins over the alias.
+        if !Path::new(key).exists() {
+            let path = dir.join(file);
+            if !path.is_file() {
+                return Err(Fail::Model(format!(
+                    "record {key}: {} not found (the ground-motion folder is set by --motions or DLST_MOTIONS; \
+                     see ../shared/ground_motions/SOURCES.md)",
+                    path.display()
+                )));
+            }
+            return Ok(Source { label: name.to_string(), path: Some(path) });
+        }
+    }
+    Ok(Source { label: key.to_string(), path: Some(PathBuf::from(key)) })
+}
+
+/// Reads the record (`dt` for one-column files, 0 = from the file).
+pub fn load(source: &Source, dt: f64) -> Result<Record, Fail> {
+    match &source.path {
+        None => Ok(dlst::synthetic::default_record()),
+        Some(path) => read_record(path, (dt > 0.0).then_some(dt)).map_err(|e| {
+            // A bare word that is not a file was probably meant as a record name.
+            let bare = path.extension().is_none() && path.components().count() == 1;
+            let hint = if path.exists() || !bare {
+                String::new()
+            } else {
+                format!(" (the record is a file path or one of: {})", names())
+            };
+            Fail::Model(format!("record {e}{hint}"))
+        }),
+    }
+}
+
+/// The list for `--records`: every known short name and `builtin`.
+pub fn names() -> String {
+    let mut v: Vec<&str> = KNOWN.iter().map(|(n, _, _)| *n).collect();
+    v.push(BUILTIN);
+    v.join(", ")
+}

@@ -1,0 +1,125 @@
+//! `dlst run`: one case → a CSV of every output at the reference sample times, and the metrics
+//! of MODEL.md §6 on stdout.
+
+use crate::cases::{self, CaseDef};
+use crate::motions;
+use crate::report::{self, csv_num, sig, Outcome, Variant};
+use crate::settings;
+use crate::{Fail, RunArgs};
+use dlst::fmi::dlst::Config;
+use dlst::plant::{NY, OUTPUTS};
+use std::fmt::Write as _;
+
+/// The CSV text: `time` and every output of INTERFACE.md, one row per reference sample.
+pub fn csv(dt: f64, samples: &[[f64; NY]]) -> String {
+    let mut out = String::with_capacity(samples.len() * NY * 22);
+    out.push_str("time");
+    for o in OUTPUTS {
+        out.push(',');
+        out.push_str(o.name());
+    }
+    out.push('\n');
+    for (k, s) in samples.iter().enumerate() {
+        out.push_str(&csv_num(k as f64 * dt));
+        for &v in s {
+            out.push(',');
+            out.push_str(&csv_num(v));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+pub fn main(args: &RunArgs) -> Result<(), Fail> {
+    let sets = args.model.settings();
+    let dir = motions::motions_dir(args.motions.as_deref());
+    let case = match args.case {
+        Some(n) => Some(CaseDef::get(n).ok_or_else(|| Fail::Usage(format!("--case {n}: the cases are 1–11 (MODEL.md §8)")))?),
+        None => None,
+    };
+    let mut config: Config = cases::base_config(&sets)?;
+    if let Some(c) = &case {
+        cases::warn_overridden(&sets, std::slice::from_ref(c));
+        config = c.apply(&config);
+    }
+    // --record is signal.file, resolved (short names in the ground-motion folder).
+    let source = match (&args.record, config.file.is_empty()) {
+        (Some(_), false) => {
+            return Err(Fail::Usage("give the record once: --record or --set signal.file, not both".into()));
+        }
+        (Some(r), true) => motions::resolve(r, &dir)?,
+        (None, true) => motions::Source { label: motions::BUILTIN.into(), path: None },
+        (None, false) => motions::Source { label: config.file.clone(), path: Some(config.file.clone().into()) },
+    };
+    if let Some(p) = &source.path {
+        config.file = p.display().to_string();
+    }
+    settings::validate(&config)?;
+    let record = motions::load(&source, config.dt)?;
+
+    let (outcome, result) = report::run(&config, &record);
+    let result = match (outcome.clone(), result) {
+        (Outcome::Ok { .. }, Some(r)) => r,
+        (o, _) => {
+            // Still write the metrics row, so a sweep by script sees why.
+            if let Some(path) = &args.metrics_csv {
+                let row = cases::row(case.as_ref(), &source.label, config.clone(), record.accel.len(), record.dt / config.signal.compression, o.clone());
+                cases::write_rows(path, &[row])?;
+            }
+            return Err(Fail::Model(o.message()));
+        }
+    };
+    let reference = &result.reference;
+    let to_stdout = args.out.as_os_str() == "-";
+    let data = csv(reference.dt, &result.samples);
+    crate::write_output(&args.out, data.as_bytes())?;
+
+    let p = &config.params;
+    let mut text = String::new();
+    let what = match &case {
+        Some(c) => format!("{}; {}", Variant::of(p).describe(), c.describe()),
+        None => Variant::of(p).describe().to_string(),
+    };
+    let _ = writeln!(text, "dlst run: {what}");
+    let _ = writeln!(
+        text,
+        "record: {} ({} samples at {} s; table time: dt = {} s, {} s; PGA {} m/s2, c = {}, f_split = {} Hz)",
+        record.name,
+        record.accel.len(),
+        record.dt,
+        sig(reference.dt, 6),
+        sig(reference.duration(), 6),
+        config.signal.pga,
+        config.signal.compression,
+        config.signal.f_split
+    );
+    let d = report::dominant(&result.eigenvalues);
+    let _ = writeln!(
+        text,
+        "closed loop: stable, largest eigenvalue real part {} 1/s ({} states)",
+        sig(d.re, 6),
+        result.eigenvalues.len()
+    );
+    if !to_stdout {
+        let _ = writeln!(
+            text,
+            "wrote {} ({} rows × {} columns: time and every output, SI units)",
+            args.out.display(),
+            result.samples.len(),
+            NY + 1
+        );
+    }
+    let _ = writeln!(text, "\nmetrics (MODEL.md §6)");
+    let Outcome::Ok { metrics, max_u2, .. } = &outcome else { unreachable!("checked above") };
+    text.push_str(&report::metrics_text(metrics, *max_u2));
+    if to_stdout {
+        eprint!("{text}");
+    } else {
+        print!("{text}");
+    }
+    if let Some(path) = &args.metrics_csv {
+        let row = cases::row(case.as_ref(), &source.label, config.clone(), reference.a.len(), reference.dt, outcome);
+        cases::write_rows(path, &[row])?;
+    }
+    Ok(())
+}
