@@ -420,7 +420,7 @@ fn strip_bom(text: &str) -> &str {
 mod tests {
     use super::*;
 
-    const HDR: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nTest, 1/1/2000, Station, 0\nACCELERATION TIME SERIES IN UNITS OF G\n";
+    const HDR: &str = "SYNTHETIC TEST RECORD IN PEER AT2 LAYOUT\nTest, 1/1/2000, Station, 0\nACCELERATION TIME SERIES IN UNITS OF G\n";
 
     fn at2(line4: &str, body: &str) -> String {
         format!("{HDR}{line4}\n{body}")

@@ -90,7 +90,7 @@ fn expect_err(path: &std::path::Path, dt: Option<f64>) -> RecordError {
     }
 }
 
-const HDR: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nX, 1/1/2000, Y, 0\nACCELERATION TIME SERIES IN UNITS OF G\n";
+const HDR: &str = "SYNTHETIC TEST RECORD IN PEER AT2 LAYOUT\nX, 1/1/2000, Y, 0\nACCELERATION TIME SERIES IN UNITS OF G\n";
 
 /// A malformed input: file name, content, dt, expected line, words the message must contain.
 type Case<'a> = (&'a str, String, Option<f64>, Option<usize>, &'a [&'a str]);
