@@ -390,6 +390,10 @@ fn scaling(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("reference", n), &rec, |b, rec| {
             b.iter(|| Reference::from_record(black_box(rec), &SignalParams::default()).unwrap())
         });
+        // The simulation alone (Simulation::new, every sample, all outputs; nothing stored).
+        let r = reference(&rec);
+        g.bench_with_input(BenchmarkId::new("simulation", n), &r, |b, r| b.iter(|| sim_samples(&p, black_box(r))));
+        drop(r);
         // The whole case (dropping the result, 184 bytes per sample, outside the timing).
         g.bench_with_input(BenchmarkId::new("run_case", n), &rec, |b, rec| {
             b.iter_batched(|| (), |_| run_case(&p, &SignalParams::default(), black_box(rec)).unwrap(), BatchSize::PerIteration)
@@ -467,9 +471,10 @@ fn scaling_table(since: SystemTime) {
     let rows: Vec<_> = SCALING_BITS
         .map(|b| {
             let n = 1usize << b;
-            (b, n, median_ns(&format!("scaling/reference/{n}"), since), median_ns(&format!("scaling/run_case/{n}"), since))
+            let m = |f: &str| median_ns(&format!("scaling/{f}/{n}"), since);
+            (b, n, m("reference"), m("simulation"), m("run_case"))
         })
-        .filter(|r| r.2.is_some() || r.3.is_some())
+        .filter(|r| r.2.is_some() || r.3.is_some() || r.4.is_some())
         .collect();
     if rows.is_empty() {
         return;
@@ -477,11 +482,11 @@ fn scaling_table(since: SystemTime) {
     let per = |t: Option<f64>, n: usize| t.map_or("–".to_string(), |t| format!("{:.1} ns", t / n as f64));
     let tot = |t: Option<f64>| t.map_or("–".to_string(), fmt_time);
     println!("\n== scaling (repeated Taft, dt = 2 ms table time; criterion medians) ==");
-    println!("| samples | reference (split) | per sample | per sample / log2 n | run_case | per sample |");
-    println!("|---|---|---|---|---|---|");
-    for (b, n, r, c) in rows {
+    println!("| samples | reference (split) | per sample | per sample / log2 n | simulation | per sample | run_case | per sample |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (b, n, r, s, c) in rows {
         let per_log = r.map_or("–".to_string(), |t| format!("{:.2} ns", t / n as f64 / b as f64));
-        println!("| 2^{b} = {n} | {} | {} | {per_log} | {} | {} |", tot(r), per(r, n), tot(c), per(c, n));
+        println!("| 2^{b} = {n} | {} | {} | {per_log} | {} | {} | {} | {} |", tot(r), per(r, n), tot(s), per(s, n), tot(c), per(c, n));
     }
 }
 
@@ -509,10 +514,26 @@ fn write_at2(record: &Record, name: &str) -> PathBuf {
     path
 }
 
-fn vm_rss_kib() -> Option<usize> {
+/// `VmRSS` or `VmHWM` (peak RSS) of this process, KiB.
+fn vm_kib(field: &str) -> Option<usize> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let line = s.lines().find(|l| l.starts_with(field))?;
     line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// `DLST_BENCH_PROFILE=rss`: holds `$DLST_BENCH_RSS_N` instances of `$DLST_BENCH_RSS_FILE` and
+/// prints `rss <before KiB> <holding KiB> <peak KiB>`.
+fn rss_child() {
+    let file = std::env::var("DLST_BENCH_RSS_FILE").expect("DLST_BENCH_RSS_FILE");
+    let k: usize = std::env::var("DLST_BENCH_RSS_N").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
+    let before = vm_kib("VmRSS:").unwrap_or(0);
+    let mut fmus: Vec<_> = (0..k).map(|_| Fmu::new(&file)).collect();
+    for f in &mut fmus {
+        f.step();
+    }
+    let held = vm_kib("VmRSS:").unwrap_or(0);
+    println!("rss {before} {held} {}", vm_kib("VmHWM:").unwrap_or(0));
+    black_box(&fmus);
 }
 
 fn memory_report() {
@@ -546,15 +567,37 @@ fn memory_report() {
         println!("  transient peak during initialisation {}", mib(init_peak));
     }
 
-    // Several instances at once (a coupled run or a sweep in one process).
-    let rss0 = vm_rss_kib();
+    // Several instances at once (a coupled run or a sweep in one process): heap here, and the
+    // resident set of fresh processes holding 1 and 5 instances (this process's RSS is blurred
+    // by what the allocator kept from the runs before).
     let before = mark();
     let k = 4;
     let fmus: Vec<_> = (0..k).map(|_| Fmu::new(&file_s)).collect();
-    let per = (live() - before) / k;
-    let rss = vm_rss_kib().zip(rss0).map(|(a, b)| (a - b) * 1024 / k);
-    println!("{k} instances at once: heap {} per instance; RSS growth {} per instance", mib(per), rss.map_or("?".into(), mib));
+    println!("{k} instances at once: heap {} per instance", mib((live() - before) / k));
     drop(fmus);
+    let rss = |k: usize| -> Option<(usize, usize, usize)> {
+        let out = std::process::Command::new(std::env::current_exe().ok()?)
+            .env("DLST_BENCH_PROFILE", "rss")
+            .env("DLST_BENCH_RSS_FILE", &file)
+            .env("DLST_BENCH_RSS_N", k.to_string())
+            .output()
+            .ok()?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text.lines().find(|l| l.starts_with("rss "))?;
+        let v: Vec<usize> = line.split_whitespace().skip(1).filter_map(|x| x.parse().ok()).collect();
+        Some((v[0], v[1], v[2]))
+    };
+    if let (Some((base1, held1, hwm1)), Some((base5, held5, _))) = (rss(1), rss(5)) {
+        let per = (held5 - base5).saturating_sub(held1 - base1) * 1024 / 4;
+        println!(
+            "fresh process: RSS {} before, {} holding 1 instance (peak {}), {} holding 5: {} per added instance",
+            mib(base1 * 1024),
+            mib(held1 * 1024),
+            mib(hwm1 * 1024),
+            mib(held5 * 1024),
+            mib(per)
+        );
+    }
 
     // Rust API: the simulation of a prepared reference, and one whole case.
     let big = tiled(&record, n);
@@ -666,7 +709,11 @@ fn filter() -> Option<String> {
 
 fn main() {
     if let Ok(what) = std::env::var("DLST_BENCH_PROFILE") {
-        profile(&what);
+        if what == "rss" {
+            rss_child();
+        } else {
+            profile(&what);
+        }
         return;
     }
     let since = SystemTime::now();

@@ -42,7 +42,7 @@ from scipy import integrate, signal  # noqa: E402
 
 import fmpy  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 TAFT = "RSN15_KERN_TAF021.AT2"
@@ -372,15 +372,19 @@ def main():
             lo = np.interp(t, t_rec, np.append(low, 0.0))
             hi = np.interp(t, t_rec, np.append(high, 0.0))
             return A @ x + B[:, 0] * lo + B[:, 1] * hi
-        return integrate.solve_ivp(f, (0.0, duration), np.zeros(NX), method="Radau", jac=A, t_eval=t_grid[1:],
-                                   rtol=1e-9, atol=1e-9 * np.maximum(scale, 1e-30))
+        # LSODA (stiffness switching) is 6x faster here than Radau or BDF at the same accuracy;
+        # rtol 1e-10 is what it takes to reach 1e-6 on relative.u (a small difference of states).
+        return integrate.solve_ivp(f, (0.0, t_grid[-1]), np.zeros(NX), method="LSODA", jac=lambda t, x: A,
+                                   t_eval=t_grid[1:], rtol=1e-10, atol=1e-10 * np.maximum(scale, 1e-30))
 
     ivp = run_ivp()
     if not ivp.success:
         sys.exit(f"solve_ivp failed: {ivp.message}")
-    y_ivp = (C @ ivp.y).T
-    ivp_err = max(rel_l2(y_ivp[:, i], y_fmu[:, i]) for i in range(len(CHECKED)))
-    print(f"FMU vs solve_ivp (Radau, rtol 1e-9, {ivp.nfev} evaluations): max relative L2 {ivp_err:.1e}")
+    y_ivp = (C @ ivp.y).T + u_grid[1:] @ D.T
+    ivp_errs = {o: rel_l2(y_ivp[:, i], y_fmu[:, i]) for i, o in enumerate(CHECKED)}
+    ivp_err = max(ivp_errs.values())
+    print(f"FMU vs solve_ivp (LSODA, rtol 1e-10, {ivp.nfev} evaluations): max relative L2 {ivp_err:.1e} "
+          f"({max(ivp_errs, key=ivp_errs.get)})")
     if ivp_err > TOLERANCE:
         sys.exit(f"solve_ivp does not reproduce the FMU to {TOLERANCE}")
 
@@ -402,40 +406,52 @@ def main():
         fmu.stop(s)
     t_loop, t_init = float(np.median(loops)), float(np.median(inits))
 
-    # The same loop with fmi2DoStep and fmi2GetReal timed around the ctypes call (the time
-    # measured includes ctypes' argument conversion: an upper bound of the time in the FMU).
+    # The same loop with fmi2DoStep and fmi2GetReal timed around the ctypes call. That time
+    # includes ctypes' conversion of the arguments and the result, an upper bound of the time
+    # in the FMU; the same calls on a NULL instance (which the FMU refuses in a few
+    # nanoseconds, before any work) measure that conversion and the timer, and what is left is
+    # the FMU's own time.
     overhead = timer_overhead_ns()
-    shares, inside = [], []
+    inside, fmu_own, null_cost = [], [], {}
     for _ in range(rep):
         s = fmu.slave()
         fmu.start(s)
-        timed = {f: Timed(s._functions[f]) for f in ("fmi2DoStep", "fmi2GetReal")}
+        raw = {f: s._functions[f] for f in ("fmi2DoStep", "fmi2GetReal")}
+        vr_array, values = (fmi2ValueReference * len(READ))(*[fmu.vr[v] for v in READ]), (fmi2Real * len(READ))()
+        for f, args in (("fmi2DoStep", (None, 0.0, H, 1)), ("fmi2GetReal", (None, vr_array, len(READ), values))):
+            probe = Timed(raw[f])
+            for _ in range(n_steps):
+                probe(*args)
+            null_cost.setdefault(f, []).append(probe.ns / probe.calls)
+        timed = {f: Timed(raw[f]) for f in raw}
         s._functions.update(timed)
-        total, _ = fmu.loop(s, n_steps)
-        ns = sum(t.ns - t.calls * overhead for t in timed.values())
-        inside.append(ns)
-        shares.append(ns / total)
+        fmu.loop(s, n_steps)
+        inside.append(sum(t.ns - t.calls * overhead for t in timed.values()))
+        fmu_own.append(sum(t.ns - t.calls * null_cost[f][-1] for f, t in timed.items()))
         fmu.stop(s)
-    t_inside = float(np.median(inside))
-    share_upper = t_inside / t_loop
+    t_inside, t_own = float(np.median(inside)), float(np.median(fmu_own))
+    null = {f: float(np.median(v)) for f, v in null_cost.items()}
 
     print(f"\nload average at the end: {' '.join(uptime())}")
     print(f"\n== Taft, strategy 1 DLST, {duration:.2f} s of table time (medians of {rep}) ==")
     rows = [
         ("fmpy loop: 1 ms doStep + getReal(4)", t_loop),
         ("  of which inside the ctypes calls (upper bound of the FMU's time)", t_inside),
+        ("  of which in the FMU (ctypes calls minus the same calls on NULL)", t_own),
         ("fmpy: instantiate + signal.file + initialise", t_init),
         ("scipy lsim, 1 ms grid, 4 outputs", t_lsim_1ms),
         ("scipy lsim, record grid (2 ms), 12 outputs", t_lsim_rec),
-        ("scipy solve_ivp (Radau, rtol 1e-9), 1 ms output", t_ivp),
+        ("scipy solve_ivp (LSODA, rtol 1e-10), 1 ms output", t_ivp),
     ]
     for i in rust_ids:
         if i in rust:
-            rows.append((f"Rust criterion {i}", rust[i] * (n_steps if i.startswith("step/") else 1)))
+            rows.append((f"Rust criterion {i}" + (f" × {n_steps} steps" if i.startswith("step/") else ""),
+                         rust[i] * (n_steps if i.startswith("step/") else 1)))
     for name, t in rows:
         print(f"{name:<68} {ms(t)}   {duration * 1e9 / t:8.0f}× real time")
-    print(f"\nFMU share of the fmpy loop: ≤ {100 * share_upper:.1f} % (ctypes calls timed; per-run "
-          f"{', '.join(f'{100 * x:.1f}' for x in shares)} %; timer overhead {overhead:.0f} ns/call subtracted)")
+    print(f"\nFMU share of the fmpy loop: {100 * t_own / t_loop:.1f} % (ctypes calls timed, minus "
+          f"{null['fmi2DoStep']:.0f} / {null['fmi2GetReal']:.0f} ns per DoStep / GetReal call of ctypes and timer); "
+          f"upper bound with ctypes' conversions: {100 * t_inside / t_loop:.1f} % (timer {overhead:.0f} ns/call subtracted)")
     if "taft/fmu_c_api_1ms" in rust:
         print(f"FMU share from the C-API benchmark (instantiate … 1 ms steps + GetReal, whole run): "
               f"{100 * rust['taft/fmu_c_api_1ms'] / (t_loop + t_init):.1f} % of the fmpy run")

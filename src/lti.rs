@@ -123,26 +123,52 @@ impl Discrete {
     /// results are the same to the bit, up to the sign of zero. Input columns whose multiplier
     /// is exactly zero are skipped (held inputs have `dw = 0`; in record mode `F_ext` and `a_in`
     /// are usually zero). The state counts of the closed loops (7, 11, 14, 18) get a kernel
-    /// unrolled at compile time that keeps the whole state in registers; nalgebra's generic
-    /// `gemv` spent 4× the instructions on these 14 × 14 products.
+    /// unrolled at compile time that keeps the whole state in registers, compiled twice: for
+    /// baseline x86-64 (SSE2) and, chosen at run time, for AVX (no FMA, so the arithmetic and
+    /// its rounding are the same on every machine). nalgebra's generic `gemv` spent 4–5× the
+    /// instructions on these 14 × 22 products.
     pub fn step_into(&self, x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
         let n = next.len();
         assert!(x.len() == n && self.phi.nrows() == n && w0.len() == self.gamma0.ncols() && dw.len() == w0.len());
-        let (phi, g0, g1) = (self.phi.as_slice(), self.gamma0.as_slice(), self.gamma1.as_slice());
-        match n {
-            7 => kernel::<7>(phi, g0, g1, x, w0, dw, next),
-            11 => kernel::<11>(phi, g0, g1, x, w0, dw, next),
-            14 => kernel_pairs::<7>(phi, g0, g1, x, w0, dw, next),
-            18 => kernel_pairs::<9>(phi, g0, g1, x, w0, dw, next),
-            _ => {
-                let x0 = x[0];
-                for (y, &a) in next.iter_mut().zip(&phi[..n]) {
-                    *y = a * x0;
-                }
-                accumulate(next, &phi[n..], &x[1..], false);
-                accumulate(next, g0, w0, true);
-                accumulate(next, g1, dw, true);
+        #[cfg(target_arch = "x86_64")]
+        if has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time).
+            return unsafe { step_avx(self, x, w0, dw, next) };
+        }
+        step_portable(self, x, w0, dw, next)
+    }
+}
+
+/// Whether the CPU has AVX (std caches the detection).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn has_avx() -> bool {
+    std::arch::is_x86_feature_detected!("avx")
+}
+
+/// [`step_portable`] compiled with AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn step_avx(d: &Discrete, x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
+    step_portable(d, x, w0, dw, next)
+}
+
+#[inline(always)]
+fn step_portable(d: &Discrete, x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
+    let (phi, g0, g1) = (d.phi.as_slice(), d.gamma0.as_slice(), d.gamma1.as_slice());
+    match next.len() {
+        7 => kernel::<7>(phi, g0, g1, x, w0, dw, next),
+        11 => kernel::<11>(phi, g0, g1, x, w0, dw, next),
+        14 => kernel::<14>(phi, g0, g1, x, w0, dw, next),
+        18 => kernel::<18>(phi, g0, g1, x, w0, dw, next),
+        n => {
+            let x0 = x[0];
+            for (y, &a) in next.iter_mut().zip(&phi[..n]) {
+                *y = a * x0;
             }
+            accumulate(next, &phi[n..], &x[1..], false);
+            accumulate(next, g0, w0, true);
+            accumulate(next, g1, dw, true);
         }
     }
 }
@@ -162,40 +188,10 @@ fn kernel<const N: usize>(phi: &[f64], g0: &[f64], g1: &[f64], x: &[f64], w0: &[
     next.copy_from_slice(&y);
 }
 
-/// [`Discrete::step_into`] for `2·P` states, the accumulator held as `P` pairs (one SSE2
-/// register each, no shuffling).
+/// `y += M·z` for column-major `M` of `N` rows, column by column; with `skip_zero`, columns
+/// whose `z` is exactly zero are left out (they would add `±0`).
 #[inline(always)]
-fn kernel_pairs<const P: usize>(phi: &[f64], g0: &[f64], g1: &[f64], x: &[f64], w0: &[f64], dw: &[f64], next: &mut [f64]) {
-    let mut y = [[0.0; 2]; P];
-    let (first, rest) = phi.split_at(2 * P);
-    let x0 = x[0];
-    for (yi, c) in y.iter_mut().zip(first.chunks_exact(2)) {
-        yi[0] = c[0] * x0;
-        yi[1] = c[1] * x0;
-    }
-    accumulate_pairs(&mut y, rest, &x[1..], false);
-    accumulate_pairs(&mut y, g0, w0, true);
-    accumulate_pairs(&mut y, g1, dw, true);
-    for (o, yi) in next.chunks_exact_mut(2).zip(&y) {
-        o.copy_from_slice(yi);
-    }
-}
-
-#[inline(always)]
-fn accumulate_pairs<const P: usize>(y: &mut [[f64; 2]; P], m: &[f64], z: &[f64], skip_zero: bool) {
-    for (column, &zj) in m.chunks_exact(2 * P).zip(z) {
-        if skip_zero && zj == 0.0 {
-            continue;
-        }
-        for (yi, c) in y.iter_mut().zip(column.chunks_exact(2)) {
-            yi[0] += c[0] * zj;
-            yi[1] += c[1] * zj;
-        }
-    }
-}
-
-#[inline(always)]
-fn accumulate_n<const N: usize>(y: &mut [f64; N], m: &[f64], z: &[f64], skip_zero: bool) {
+pub(crate) fn accumulate_n<const N: usize>(y: &mut [f64; N], m: &[f64], z: &[f64], skip_zero: bool) {
     for (column, &zj) in m.chunks_exact(N).zip(z) {
         if skip_zero && zj == 0.0 {
             continue;
@@ -207,8 +203,7 @@ fn accumulate_n<const N: usize>(y: &mut [f64; N], m: &[f64], z: &[f64], skip_zer
     }
 }
 
-/// `y += M·z` for column-major `M` with `y.len()` rows; with `skip_zero`, columns whose `z` is
-/// exactly zero are left out (they would add `±0`).
+/// `y += M·z` for column-major `M` with `y.len()` rows (any size), as [`accumulate_n`].
 #[inline(always)]
 fn accumulate(y: &mut [f64], m: &[f64], z: &[f64], skip_zero: bool) {
     for (column, &zj) in m.chunks_exact(y.len()).zip(z) {

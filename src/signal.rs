@@ -102,38 +102,59 @@ pub fn bin_frequency(k: usize, n: usize, dt: f64) -> f64 {
 ///
 /// Memory: one complex buffer of the record's length (16 bytes per sample) is transformed in
 /// place twice; only the bins of the smaller part are set aside meanwhile (for a 15 Hz split of
-/// a 500 Hz table signal, 6 % of them), rather than holding two full spectra.
+/// a 500 Hz table signal, 6 % of them), rather than holding two full spectra. Records longer
+/// than [`CACHED_PLAN_MAX`] are transformed with plans made for this call and dropped after it.
+/// The two results are allocated before the buffers that die with the call, so that those are
+/// freed from the top of the heap rather than leaving a hole under long-lived data.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let n = a.len();
+    let (mut first, mut second) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (forward, inverse): (Box<dyn Fn(&mut [Complex<f64>])>, Box<dyn Fn(&mut [Complex<f64>])>) = if n <= CACHED_PLAN_MAX {
+        (Box::new(crate::fft::forward), Box::new(crate::fft::inverse))
+    } else {
+        let mut planner = rustfft::FftPlanner::new();
+        let (f, i) = (planner.plan_fft_forward(n), planner.plan_fft_inverse(n));
+        (Box::new(move |b: &mut [Complex<f64>]| f.process(b)), Box::new(move |b: &mut [Complex<f64>]| i.process(b)))
+    };
     let mut buf: Vec<Complex<f64>> = a.iter().map(|&x| Complex::new(x, 0.0)).collect();
-    crate::fft::forward(&mut buf);
+    forward(&mut buf);
     // A relative tolerance keeps a bin that is f_split up to round-off in the low part.
     let edge = f_split * (1.0 + 1e-12);
-    let is_low = |k: usize| bin_frequency(k, n, dt) <= edge;
-    let n_low = (0..n).filter(|&k| is_low(k)).count();
+    let is_low: Vec<bool> = (0..n).map(|k| bin_frequency(k, n, dt) <= edge).collect();
+    let n_low = is_low.iter().filter(|&&l| l).count();
     // The part whose bins are fewer is set aside; the other is transformed first.
     let aside_is_low = n_low <= n - n_low;
-    let aside: Vec<(usize, Complex<f64>)> = (0..n).filter(|&k| is_low(k) == aside_is_low).map(|k| (k, buf[k])).collect();
+    let aside: Vec<(usize, Complex<f64>)> = (0..n).filter(|&k| is_low[k] == aside_is_low).map(|k| (k, buf[k])).collect();
+    drop(is_low);
     for &(k, _) in &aside {
         buf[k] = Complex::new(0.0, 0.0);
     }
     let scale = 1.0 / n as f64;
-    let real = |buf: &mut Vec<Complex<f64>>| -> Vec<f64> {
-        crate::fft::inverse(buf);
-        buf.iter().map(|c| c.re * scale).collect()
+    let real = |buf: &mut Vec<Complex<f64>>, out: &mut Vec<f64>| {
+        inverse(buf);
+        out.extend(buf.iter().map(|c| c.re * scale));
     };
-    let first = real(&mut buf);
+    real(&mut buf, &mut first);
     buf.fill(Complex::new(0.0, 0.0));
     for (k, c) in aside {
         buf[k] = c;
     }
-    let second = real(&mut buf);
+    real(&mut buf, &mut second);
     if aside_is_low {
         (second, first)
     } else {
         (first, second)
     }
 }
+
+/// Longest record whose FFT plans the split leaves in the per-thread planner of `crate::fft`
+/// for reuse. The plans of a length take about 32 bytes per sample (twiddles of the forward and
+/// the inverse transform): kept for every length a thread ever saw, those of one 2²⁰-sample
+/// record would pin 32 MiB for the life of the process, twice what the FMU instance itself
+/// keeps. Planning costs about one transform (45 of 170 ms for a 2²⁰-point split); up to this
+/// length the plans take at most 2 MiB and are kept (Bluestein plans of awkward lengths cost
+/// more to make than to run).
+pub const CACHED_PLAN_MAX: usize = 1 << 16;
 
 /// Damping ratios of the two sections of a 4th-order Butterworth low-pass: `sin(π/8)`, `sin(3π/8)`.
 pub const BUTTERWORTH4_ZETA: [f64; 2] = [0.382_683_432_365_089_8, 0.923_879_532_511_286_7];

@@ -36,9 +36,13 @@ fn quantize(h: f64) -> f64 {
 }
 
 /// Sample-time boundaries closer than this fraction of `dt` to a step's start or end are not cut:
-/// a master that accumulates `t += h` drifts from the exact grid by ~10⁻¹⁰ s over a long run, and
-/// cutting there would make round-off slivers (each a new matrix exponential). Not cutting moves
-/// the kink of the piecewise-linear reference by at most 10⁻⁶ of a sample step.
+/// `t + h` is off the exact grid by round-off, and cutting there would make round-off slivers
+/// (each a new matrix exponential). A step that ends this close to a sample time ends exactly
+/// on it instead, so the simulation's time is back on the grid at every sample it reaches and
+/// round-off cannot accumulate: summing `t += dt` alone drifts by more than 10⁻⁶·dt after
+/// ~3·10⁵ samples (670 s of a 2 ms record, or 1 ms steps for 377 s), after which every step
+/// would cut a sliver and compute two exponentials. The kink of the piecewise-linear reference
+/// or the step's end moves by at most 10⁻⁶ of a sample step.
 const BOUNDARY_SNAP: f64 = 1e-6;
 
 /// How many step lengths keep their discretisation (a run with aligned steps uses one or two).
@@ -91,14 +95,21 @@ impl Samples {
 const Z_LEN: usize = 32;
 const _: () = assert!(NX + NW <= Z_LEN && Z_LEN.is_power_of_two());
 
-/// The nonzero entries of `[C | D]`, row by row: `C·x + D·w` is sparse (most outputs are one
-/// state or a short combination; 23 × 18 dense products would be 85 % zeros).
+/// Rows of the output matrix padded to a multiple of 4 (whole AVX registers).
+const NY_PAD: usize = 24;
+const _: () = assert!(NY <= NY_PAD && NY_PAD % 4 == 0);
+
+/// `[C | D]` twice: its nonzero entries row by row, for one output (most are one state or a
+/// short combination; the matrix is 85 % zeros), and dense column-major, for all of them at
+/// once (22 columns of 24 rows, accumulated in registers: 4× faster than the sparse rows).
 #[derive(Clone, Debug)]
 struct OutputRows {
     /// `(column of [x; w], coefficient)`; row `i` is `entries[start[i]..start[i + 1]]`, in
     /// column order.
     entries: Vec<(usize, f64)>,
     start: [usize; NY + 1],
+    /// Column `j` of `[C | D]` is `dense[j·NY_PAD..][..NY]`, zero-padded.
+    dense: Vec<f64>,
 }
 
 impl OutputRows {
@@ -111,7 +122,24 @@ impl OutputRows {
             entries.extend((0..NW).map(|j| (n + j, sys.d[(i, j)])).filter(|e| e.1 != 0.0));
             start[i + 1] = entries.len();
         }
-        OutputRows { entries, start }
+        let mut dense = vec![0.0; (n + NW) * NY_PAD];
+        for (j, column) in dense.chunks_exact_mut(NY_PAD).enumerate() {
+            for (i, v) in column.iter_mut().take(NY).enumerate() {
+                *v = if j < n { sys.c[(i, j)] } else { sys.d[(i, j - n)] };
+            }
+        }
+        OutputRows { entries, start, dense }
+    }
+
+    /// Every row of `C·x + D·w`: the same values as [`Self::eval`] to the bit (both sum the
+    /// nonzero terms in column order from `+0`; zero terms do not change such a sum).
+    fn all(&self, z: &[f64; Z_LEN]) -> [f64; NY] {
+        #[cfg(target_arch = "x86_64")]
+        if crate::lti::has_avx() {
+            // SAFETY: the CPU has AVX (checked at run time).
+            return unsafe { dense_avx(&self.dense, z) };
+        }
+        dense(&self.dense, z)
     }
 
     /// Row `i` of `C·x + D·w`, summed in column order as the dense product is (the left-out
@@ -124,6 +152,20 @@ impl OutputRows {
         }
         s
     }
+}
+
+#[inline(always)]
+fn dense(m: &[f64], z: &[f64; Z_LEN]) -> [f64; NY] {
+    let mut y = [0.0; NY_PAD];
+    crate::lti::accumulate_n(&mut y, m, z, true);
+    y[..NY].try_into().expect("NY rows")
+}
+
+/// [`dense`] compiled with AVX (no FMA: the same rounding as the portable code).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn dense_avx(m: &[f64], z: &[f64; Z_LEN]) -> [f64; NY] {
+    dense(m, z)
 }
 
 /// A running closed loop.
@@ -231,25 +273,32 @@ impl Simulation {
     /// Advances by `h > 0` seconds.
     pub fn advance(&mut self, h: f64) {
         let t_end = self.t + h;
-        while self.t < t_end {
-            let seg_end = self.next_boundary(t_end);
-            self.segment(seg_end);
+        loop {
+            let (end, last) = self.next_boundary(t_end);
+            self.segment(end);
+            if last {
+                break;
+            }
         }
     }
 
-    /// End of the next piece: the next record sample time, or `t_end`.
-    fn next_boundary(&self, t_end: f64) -> f64 {
-        let Some(r) = &self.record else { return t_end };
+    /// End of the next piece and whether it is the step's last: the next record sample time
+    /// (also when the step ends within [`BOUNDARY_SNAP`] of it), or `t_end`.
+    fn next_boundary(&self, t_end: f64) -> (f64, bool) {
+        let Some(r) = &self.record else { return (t_end, true) };
         let (dt, low, _) = r.get();
         if self.t >= low.len() as f64 * dt {
-            return t_end;
+            return (t_end, true);
         }
         let k = floor(self.t / dt + BOUNDARY_SNAP);
         let boundary = (k + 1.0) * dt;
-        if boundary >= t_end - BOUNDARY_SNAP * dt {
-            t_end
+        let snap = BOUNDARY_SNAP * dt;
+        if boundary < t_end - snap {
+            (boundary, false)
+        } else if boundary <= t_end + snap {
+            (boundary, true)
         } else {
-            boundary
+            (t_end, true)
         }
     }
 
@@ -282,8 +331,7 @@ impl Simulation {
         let mut w = self.held;
         if let Some(r) = &self.record {
             let (dt, low, high) = r.get();
-            w[Input::ALow as usize] = interpolate(low, dt, t);
-            w[Input::AHigh as usize] = interpolate(high, dt, t);
+            (w[Input::ALow as usize], w[Input::AHigh as usize]) = interpolate_pair(low, high, dt, t);
         }
         w
     }
@@ -295,11 +343,7 @@ impl Simulation {
 
     /// Every output at the current time, indexed by [`Output`].
     pub fn outputs(&self) -> [f64; NY] {
-        let mut y = [0.0; NY];
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi = self.outputs.eval(i, &self.z);
-        }
-        y
+        self.outputs.all(&self.z)
     }
 }
 
@@ -312,6 +356,20 @@ fn floor(x: f64) -> f64 {
     } else {
         x.floor()
     }
+}
+
+/// [`interpolate`] of two sample series of one length at one time (one division, one floor).
+#[inline]
+fn interpolate_pair(a: &[f64], b: &[f64], dt: f64, t: f64) -> (f64, f64) {
+    let pos = t / dt;
+    if a.len() != b.len() || !(pos >= 0.0) || pos >= a.len() as f64 {
+        return (interpolate(a, dt, t), interpolate(b, dt, t));
+    }
+    let k = floor(pos);
+    let frac = pos - k;
+    let k = k as usize;
+    let at = |s: &[f64], i: usize| s.get(i).copied().unwrap_or(0.0);
+    (at(a, k) * (1.0 - frac) + at(a, k + 1) * frac, at(b, k) * (1.0 - frac) + at(b, k + 1) * frac)
 }
 
 /// Linear interpolation of samples `s` (at `k·dt`) at `t`, with `s[N] = 0` and zero beyond
@@ -335,6 +393,30 @@ pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Summing `t += h` drifts off the sample grid by more than `BOUNDARY_SNAP·dt` after ~3·10⁵
+    /// samples; steps that end at a sample time must end exactly on it, or every later step cuts
+    /// a round-off sliver (and computes new matrix exponentials).
+    #[test]
+    fn long_runs_stay_on_the_sample_grid() {
+        let p = Params::default();
+        let d = crate::design::design(&p).unwrap();
+        let dt = 0.002;
+        for (n, h) in [(350_000usize, dt), (200_000, 0.001)] {
+            let zeros = vec![0.0; n];
+            let reference = Reference { dt, a: zeros.clone(), low: zeros.clone(), high: zeros };
+            let mut sim = Simulation::new(&p, &d, Excitation::Record(Arc::new(reference)));
+            let steps = (n as f64 * dt / h).round() as usize;
+            let mut exponentials = 0;
+            for _ in 0..steps {
+                let before = sim.cache.last().map(|c| c.h);
+                sim.advance(h);
+                exponentials += usize::from(sim.cache.last().map(|c| c.h) != before);
+            }
+            assert_eq!(sim.time(), n as f64 * dt, "h = {h}");
+            assert!(exponentials < 50, "h = {h}: {exponentials} discretisations");
+        }
+    }
 
     /// The sparse outputs are the dense `C·x + D·w` (summed in column order) to the bit.
     #[test]
