@@ -94,7 +94,10 @@ model goes on, so the run shows how far beyond its capacity the table was asked 
 {checks}</table>
 <p>Watchdog: if a state becomes non-finite, or a displacement or pressure exceeds 100 × its stroke or supply
 pressure (a diverging, unstable parameter set — see <code>closedLoop.stable</code>), <code>fmi2DoStep</code>
-returns <code>fmi2Error</code> naming the quantity, never garbage outputs.</p>
+returns <code>fmi2Discard</code> naming the quantity, never garbage outputs: the step is undone, the
+instance stays at the step's start (<code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code>), its outputs are
+those of that time, and the importer may terminate (keeping its results), set an earlier FMU state or
+reset.</p>
 <h2>Variables</h2>
 <table><tr><th>name</th><th>value reference</th><th>causality</th><th>unit</th><th>default</th><th>description</th></tr>
 {rows}</table>

@@ -11,7 +11,7 @@ use super::variables::{by_vr, guid, variables, Access, InputSlot};
 use super::{Message, Model, StepError, VarInfo, VarType};
 use crate::design::{design, Design};
 use crate::params::Params;
-use crate::plant::Output;
+use crate::plant::{Output, NX};
 use crate::records::read_record;
 use crate::signal::{Reference, SignalParams};
 use crate::sim::{Excitation, Simulation};
@@ -112,7 +112,8 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
     Ok(Prepared { params: c.params.clone(), design, duration, sample_step, max_real_part, sim })
 }
 
-/// Responses beyond this many strokes (or supply pressures) are not physical: the watchdog stops.
+/// Responses beyond this many strokes (or supply pressures) are not physical: the watchdog
+/// discards the step (`fmi2Discard`) and keeps the instance at the step's start.
 const WATCHDOG_FACTOR: f64 = 100.0;
 
 /// The FMU model.
@@ -377,11 +378,25 @@ impl Model for DlstFmu {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
         self.prepared().map_err(StepError::Error)?;
         let p = self.prepared.as_mut().expect("prepared above");
+        let (t0, n) = (p.sim.time(), p.sim.state().len());
+        let mut x0 = [0.0; NX];
+        x0[..n].copy_from_slice(p.sim.state());
         p.sim.set_inputs(self.f_ext, self.a_in);
         p.sim.advance(h);
+        if let Err(e) = self.check_physical() {
+            // Back to the step's start, the last point with physical values: the outputs are
+            // never garbage, and the importer may still terminate (keeping its results), set an
+            // earlier FMU state or reset.
+            let p = self.prepared.as_mut().expect("prepared above");
+            p.sim.restore(t0, &x0[..n], self.f_ext, self.a_in);
+            return Err(StepError::Discard(format!(
+                "{e}; step discarded, the FMU stays at t = {} s (fmi2LastSuccessfulTime)",
+                self.start_time + t0
+            )));
+        }
+        let p = self.prepared.as_ref().expect("prepared above");
         let t = self.start_time + p.sim.time();
         let warnings = self.peaks.update(&p.params, t, |o| p.sim.output(o));
-        self.check_physical().map_err(StepError::Error)?;
         Ok(warnings.into_iter().map(Message::Warning).collect())
     }
 
@@ -496,6 +511,33 @@ mod tests {
         assert!(max_u > 0.25, "{max_u}");
         assert_eq!(stroke.len(), 1, "{warnings:?}");
         assert!(m.get_real(vr("upper.xv_peak")).unwrap() > 0.0);
+    }
+
+    /// MODEL.md §3's unstable set (strategy 2 with a heavy upper table) diverges; the step that
+    /// leaves physical bounds is discarded and the model stays where it was, with its outputs.
+    #[test]
+    fn a_diverging_step_is_discarded_and_the_model_stays_at_its_start() {
+        let mut m = DlstFmu::new(None);
+        m.set_integer(vr("strategy"), 2).unwrap();
+        m.set_real(vr("m2"), 40_000.0).unwrap();
+        assert!(matches!(&m.exit_initialization().unwrap()[..], [_, Message::Warning(w)] if w.contains("unstable")));
+        let (h, mut t) = (1e-3, 0.0);
+        let e = loop {
+            let before = (m.get_real(vr("lower.u")).unwrap(), m.peaks.values);
+            let t_before = m.time();
+            match m.do_step(t, h) {
+                Ok(_) => t += h,
+                Err(StepError::Discard(e)) => {
+                    assert_eq!(m.time(), t_before, "{e}");
+                    assert_eq!((m.get_real(vr("lower.u")).unwrap(), m.peaks.values), before);
+                    break e;
+                }
+                Err(StepError::Error(e)) => panic!("{e}"),
+            }
+            assert!(t < 100.0, "no divergence");
+        };
+        assert!(e.contains("exceeds") && e.contains("fmi2LastSuccessfulTime"), "{e}");
+        assert!(m.check_physical().is_ok());
     }
 
     #[test]

@@ -35,6 +35,7 @@ from fmpy.logging import addLoggerProxy
 REPO = Path(__file__).resolve().parents[2]
 TAFT = "RSN15_KERN_TAF021.AT2"
 FMI2_ERROR = 3
+FMI2_DISCARD = 2
 FMI2_WARNING = 1
 
 

@@ -12,7 +12,9 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2CallbackFunctions
 
-from conftest import FMI2_ERROR, FMI2_WARNING, initialize, set_values
+from conftest import FMI2_DISCARD, FMI2_ERROR, FMI2_WARNING, initialize, set_values
+
+FMI2_LAST_SUCCESSFUL_TIME = 2  # fmi2StatusKind
 
 H = 1e-3
 
@@ -192,9 +194,10 @@ def test_bad_signal_file(slaves, md, vr, tmp_path, case):
     assert_fresh_instance_works(slaves, md, vr)
 
 
-def test_unstable_parameter_set_warns_then_stops_with_an_error(slaves, md, vr, outputs):
+def test_unstable_parameter_set_warns_then_discards_the_diverging_step(slaves, md, vr, outputs):
     """MODEL.md §3: an unstable set is reported (warning at initialisation) and the divergence
-    stops the run with an error naming the quantity, instead of returning huge numbers."""
+    stops the run with fmi2Discard naming the quantity, instead of returning huge numbers: the
+    instance stays at the step's start with physical outputs, and can still be terminated."""
     s = slaves()
     set_values(s, md, {"strategy": 2, "m2": 40000.0})
     s.setupExperiment(startTime=0.0)
@@ -205,9 +208,17 @@ def test_unstable_parameter_set_warns_then_stops_with_an_error(slaves, md, vr, o
 
     slaves.log.clear()
     n = round(float(md.defaultExperiment.stopTime) / H)
+    k = 0
     with pytest.raises(FMICallException) as e:
         for k in range(n):
             s.doStep(k * H, H)
-    assert e.value.status == FMI2_ERROR
-    assert_logged(slaves.log, FMI2_ERROR, "fmi2DoStep", tuple(outputs), "diverg")
+            before = s.getReal([vr["lower.u"], vr["relative.u"]])
+    assert e.value.status == FMI2_DISCARD
+    assert_logged(slaves.log, FMI2_DISCARD, "fmi2DoStep", tuple(outputs), "exceeds")
+    last = ctypes.c_double()
+    assert s.fmi2GetRealStatus(s.component, FMI2_LAST_SUCCESSFUL_TIME, ctypes.byref(last)) == 0
+    assert last.value == pytest.approx(k * H, abs=1e-12)
+    assert s.getReal([vr["lower.u"], vr["relative.u"]]) == before
+    assert all(math.isfinite(x) for x in s.getReal([vr[o] for o in outputs]))
+    s.terminate()
     assert_fresh_instance_works(slaves, md, vr)
