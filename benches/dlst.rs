@@ -22,7 +22,7 @@ use dlst::fmi::types::*;
 use dlst::params::Params;
 use dlst::plant::Output;
 use dlst::records::{read_record, Record};
-use dlst::signal::{fft_split, Reference, SignalParams};
+use dlst::signal::{fft_split, Parts, Reference, SignalParams};
 use dlst::sim::{Excitation, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::ffi::{c_void, CString};
@@ -566,6 +566,15 @@ fn memory_report() {
         println!("  => the instance itself     {}", mib(run_live - cached.max(0) as usize));
         println!("  transient peak during initialisation {}", mib(init_peak));
     }
+    // The two stages of the initialisation's peak, as the FMU's `prepare` runs them.
+    let before = mark();
+    let rec = read_record(&file, None).unwrap();
+    let (read_live, read_peak) = (live() - before, peak() - before);
+    mark();
+    let parts = Parts::from_record(rec, &SignalParams::default()).unwrap();
+    println!("  of which read_record: peak {}, keeps {} (the samples)", mib(read_peak), mib(read_live));
+    println!("  and Parts::from_record: peak {}, keeps {} (the parts)", mib(peak() - before), mib(live() - before));
+    drop(parts);
 
     // Several instances at once (a coupled run or a sweep in one process): heap here, and the
     // resident set of fresh processes holding 1 and 5 instances (this process's RSS is blurred

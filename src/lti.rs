@@ -36,7 +36,17 @@ pub struct Discrete {
     pub gamma1: DMatrix<f64>,
 }
 
-/// Eigenvalue computation did not converge (only for non-finite or pathological matrices).
+/// Largest Frobenius norm of a matrix given to nalgebra's balancing and matrix exponential (`A`
+/// for the eigenvalues, `M·h` for a discretisation). Beyond it they never return:
+/// `balance_parlett_reinsch` rescales forever once a squared row or column norm overflows
+/// (‖·‖ ≳ 10¹⁵⁴), and `exp` squares ⌈log₂‖M‖⌉ times, without bound once its estimate of ‖M¹⁰‖
+/// overflows (‖M‖ ≳ 10³⁰). Balancing never increases this norm and the balanced 1-norm is at
+/// most √size times it, so 10²⁸ keeps clear of both. The default DLST's `A` has a norm of
+/// 4·10¹⁰ (1/s), so only absurd parameters or steps (≳ 10¹⁷ s) reach the limit.
+pub const MAX_NORM: f64 = 1e28;
+
+/// Eigenvalue computation did not converge (only for non-finite or pathological matrices, or a
+/// norm above [`MAX_NORM`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EigenError;
 
@@ -59,7 +69,9 @@ impl LinearSystem {
     }
 
     /// Exact discretisation over `h > 0`; inputs with `first_order_hold[j]` are interpolated
-    /// linearly over the step, the others held (their `Γ₁` column is zero).
+    /// linearly over the step, the others held (their `Γ₁` column is zero). If `M·h` is beyond
+    /// [`MAX_NORM`], the matrices are NaN: the state turns non-finite, which the callers' checks
+    /// report, rather than the exponential never returning.
     pub fn discretize(&self, h: f64, first_order_hold: &[bool]) -> Discrete {
         let (n, m) = (self.n_states(), self.b.ncols());
         let mut aug = DMatrix::zeros(n + 2 * m, n + 2 * m);
@@ -69,6 +81,10 @@ impl LinearSystem {
             if first_order_hold[j] {
                 aug[(n + j, n + m + j)] = 1.0;
             }
+        }
+        if !(aug.norm() <= MAX_NORM) {
+            let nan = |rows, cols| DMatrix::from_element(rows, cols, f64::NAN);
+            return Discrete { h, phi: nan(n, n), gamma0: nan(n, m), gamma1: nan(n, m) };
         }
         // Balancing first (exp(D⁻¹MD) = D⁻¹·exp(M)·D) keeps the Padé approximant accurate for a
         // matrix whose entries span fifteen orders of magnitude (Pa per unit spool opening …).
@@ -86,7 +102,8 @@ impl LinearSystem {
     /// Eigenvalues of `A`, computed on a balanced copy (the states span ten orders of magnitude:
     /// pressures in Pa, spool openings near 1, displacements in m).
     pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, EigenError> {
-        if self.a.iter().any(|v| !v.is_finite()) {
+        // Also refuses non-finite entries (their norm is not ≤ anything).
+        if !(self.a.norm() <= MAX_NORM) {
             return Err(EigenError);
         }
         let mut a = self.a.clone();
@@ -239,6 +256,24 @@ mod tests {
         }
         let t = 10.0 * h;
         assert!((x[0] - (t - 1.0 + (-t).exp())).abs() < 1e-14);
+    }
+
+    /// Beyond `MAX_NORM`, nalgebra's balancing and exponential would never return (found by
+    /// fuzzing FMU states with huge parameter values, and reached by any huge step): both are
+    /// refused quickly instead, and a norm just inside still gives finite results.
+    #[test]
+    fn out_of_range_norms_are_refused_not_looped_on() {
+        let mut sys = LinearSystem::zeros(2, 1, 1);
+        sys.a = DMatrix::from_row_slice(2, 2, &[-1.0, 1e200, 0.0, -1.0]);
+        assert_eq!(sys.eigenvalues(), Err(EigenError));
+        sys.a[(0, 1)] = 1.0;
+        sys.b[(0, 0)] = 1.0;
+        assert_eq!(sys.eigenvalues().unwrap().len(), 2);
+        for h in [1e300, 1e28] {
+            assert!(sys.discretize(h, &[true]).phi.iter().all(|v| v.is_nan()), "h = {h}");
+        }
+        let d = sys.discretize(1e26, &[true]);
+        assert!(d.phi.iter().chain(&d.gamma0).all(|v| v.is_finite()));
     }
 
     /// The hand-written kernel of `Discrete::step` gives nalgebra's `gemv` results to the bit.

@@ -101,7 +101,9 @@ pub fn read_record(path: &Path, dt: Option<f64>) -> Result<Record, RecordError> 
             meta.len()
         )));
     }
-    let mut bytes = Vec::new();
+    // Sized from the length checked above, so that reading does not grow the buffer by doubling
+    // (to up to twice the file size, the largest transient of reading a long record).
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
         .map_err(|e| err(format!("cannot read the file: {e}")))?;
@@ -110,16 +112,23 @@ pub fn read_record(path: &Path, dt: Option<f64>) -> Result<Record, RecordError> 
             "file is more than the limit of {MAX_FILE_BYTES} bytes"
         )));
     }
+    parse_record(&bytes, &name, dt)
+}
+
+/// Parses the content of a record file named `name`, as [`read_record`] does once it has read
+/// the file: `name` appears in errors, and its extension takes part in choosing the format.
+/// Separate from the file reading so that the whole parser can be tested (and fuzzed) in memory.
+pub fn parse_record(bytes: &[u8], name: &str, dt: Option<f64>) -> Result<Record, RecordError> {
     // Header lines may hold Latin-1 station names; a replacement character there is harmless,
     // and in the data it shows up as a quoted non-numeric token.
-    let text = String::from_utf8_lossy(&bytes);
-    let is_at2_ext = path
+    let text = String::from_utf8_lossy(bytes);
+    let is_at2_ext = Path::new(name)
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("at2"));
     if is_at2_ext || text.lines().nth(3).is_some_and(looks_like_at2_header) {
-        parse_at2(&text, &name)
+        parse_at2(&text, name)
     } else {
-        parse_columns(&text, &name, dt)
+        parse_columns(&text, name, dt)
     }
 }
 
@@ -148,9 +157,11 @@ pub fn parse_at2(text: &str, name: &str) -> Result<Record, RecordError> {
     let mut first_extra_line = None;
     for (i, line) in text.lines().enumerate().skip(4) {
         for token in line.split_whitespace() {
-            let value = parse_fortran(token).ok_or_else(|| {
+            let in_g = parse_fortran(token).ok_or_else(|| {
                 RecordError::new(name, Some(i + 1), format!("non-numeric value \"{token}\""))
             })?;
+            // Checked in m/s²: a value finite in g overflows above f64::MAX / G (found by fuzzing).
+            let value = in_g * G;
             if !value.is_finite() {
                 return Err(RecordError::new(
                     name,
@@ -160,7 +171,7 @@ pub fn parse_at2(text: &str, name: &str) -> Result<Record, RecordError> {
             }
             // Keep counting past NPTS (without storing) so the error can give the real count.
             if count < npts {
-                accel.push(value * G);
+                accel.push(value);
             } else if first_extra_line.is_none() {
                 first_extra_line = Some(i + 1);
             }
@@ -517,6 +528,9 @@ mod tests {
         let e = err_at2(&at2("NPTS= 3, DT= .01", "1 2\nNaN\n"));
         assert!(e.line == Some(6) && e.message.contains("non-finite"), "{e}");
         let e = err_at2(&at2("NPTS= 3, DT= .01", "1 2\n1e999\n"));
+        assert!(e.line == Some(6) && e.message.contains("non-finite"), "{e}");
+        // Finite in g, infinite in m/s² (the fuzzer's find).
+        let e = err_at2(&at2("NPTS= 3, DT= .01", "1 2\n-.51e308\n"));
         assert!(e.line == Some(6) && e.message.contains("non-finite"), "{e}");
         let e = err_at2(&at2(
             &format!("NPTS= {}, DT= .01", MAX_SAMPLES + 1),

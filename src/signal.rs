@@ -3,7 +3,9 @@
 
 use crate::records::Record;
 use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
 use std::fmt;
+use std::sync::Arc;
 
 /// How the record becomes the table reference (MODEL.md §4 steps 2–4).
 #[derive(Clone, Debug, PartialEq)]
@@ -63,14 +65,8 @@ pub struct Reference {
 impl Reference {
     /// Builds the reference of MODEL.md §4 from a record: scale → compress → split.
     pub fn from_record(record: &Record, p: &SignalParams) -> Result<Self, SignalError> {
-        p.validate()?;
-        if record.accel.len() < 2 || !(record.dt.is_finite() && record.dt > 0.0) {
-            return Err(SignalError(format!("record {} has fewer than 2 samples or no valid dt", record.name)));
-        }
-        let a = scale_to_pga(&record.accel, p.pga)
-            .ok_or_else(|| SignalError(format!("record {} is all zero: cannot scale to a PGA", record.name)))?;
-        let dt = record.dt / p.compression;
-        let (low, high) = fft_split(&a, dt, p.f_split);
+        let (dt, a) = table_samples(record.clone(), p)?;
+        let (low, high) = split(a.clone(), dt, p.f_split);
         Ok(Reference { dt, a, low, high })
     }
 
@@ -80,13 +76,60 @@ impl Reference {
     }
 }
 
+/// The two parts of a [`Reference`] without the scaled record: all that a simulation reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parts {
+    pub dt: f64,
+    pub low: Vec<f64>,
+    pub high: Vec<f64>,
+}
+
+impl Parts {
+    /// The parts of [`Reference::from_record`] (the same numbers), consuming the record: its
+    /// samples are scaled and transformed in their own buffer, which becomes one of the parts,
+    /// so that the record is never copied (see the memory notes of [`fft_split`]).
+    pub fn from_record(record: Record, p: &SignalParams) -> Result<Self, SignalError> {
+        let (dt, a) = table_samples(record, p)?;
+        let (low, high) = split(a, dt, p.f_split);
+        Ok(Parts { dt, low, high })
+    }
+
+    /// Table-time duration `N·dt` (s).
+    pub fn duration(&self) -> f64 {
+        self.low.len() as f64 * self.dt
+    }
+}
+
+/// MODEL.md §4 steps 2–3 after checking `p` and the record: the table time step, and the
+/// record's samples scaled in place.
+fn table_samples(record: Record, p: &SignalParams) -> Result<(f64, Vec<f64>), SignalError> {
+    p.validate()?;
+    if record.accel.len() < 2 || !(record.dt.is_finite() && record.dt > 0.0) {
+        return Err(SignalError(format!("record {} has fewer than 2 samples or no valid dt", record.name)));
+    }
+    let mut a = record.accel;
+    if !scale_in_place(&mut a, p.pga) {
+        return Err(SignalError(format!("record {} is all zero: cannot scale to a PGA", record.name)));
+    }
+    Ok((record.dt / p.compression, a))
+}
+
 /// Scales `a` so that `max|a| = pga`; `pga = 0` returns it unscaled. `None` for an all-zero record.
 pub fn scale_to_pga(a: &[f64], pga: f64) -> Option<Vec<f64>> {
+    let mut a = a.to_vec();
+    scale_in_place(&mut a, pga).then_some(a)
+}
+
+/// [`scale_to_pga`] in place; `false` (and `a` unchanged) for an all-zero record.
+fn scale_in_place(a: &mut [f64], pga: f64) -> bool {
     if pga == 0.0 {
-        return Some(a.to_vec());
+        return true;
     }
     let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    (peak > 0.0).then(|| a.iter().map(|x| x * pga / peak).collect())
+    if peak > 0.0 {
+        a.iter_mut().for_each(|x| *x = *x * pga / peak);
+    }
+    peak > 0.0
 }
 
 /// Frequency (Hz) of DFT bin `k` of an `n`-point transform at sample step `dt`, folded so that
@@ -95,65 +138,173 @@ pub fn bin_frequency(k: usize, n: usize, dt: f64) -> f64 {
     k.min(n - k) as f64 / (n as f64 * dt)
 }
 
+const ZERO: Complex<f64> = Complex::new(0.0, 0.0);
+
 /// Splits `a` at `f_split` (MODEL.md §4 step 4): FFT, keep the bins at or below `f_split` for the
 /// low part and the others for the high part, IFFT both. No padding, no window; the bin at exactly
 /// `f_split` goes to the low part. Both parts come from their own inverse transform, so that
 /// `low + high = a` is a property of the partition (checked by the tests), not a definition.
 ///
-/// Memory: one complex buffer of the record's length (16 bytes per sample) is transformed in
-/// place twice; only the bins of the smaller part are set aside meanwhile (for a 15 Hz split of
-/// a 500 Hz table signal, 6 % of them), rather than holding two full spectra. Records longer
-/// than [`CACHED_PLAN_MAX`] are transformed with plans made for this call and dropped after it.
-/// The two results are allocated before the buffers that die with the call, so that those are
+/// Memory (`n` samples, even): a copy of the record is transformed in its own buffer, which
+/// becomes one of the parts, and a half spectrum (`n/2 + 1` complex: the record's size) is the
+/// only other large buffer; the bins of the smaller part are set aside meanwhile (for a 15 Hz
+/// split of a 500 Hz table signal, 6 % of them). The transforms are real ([`RealDft`]): one
+/// complex plan of `n/2` points, the record's size again, serves all three, out of place (no
+/// scratch). The peak is thus 4 × the record's size (the two parts, the spectrum, the plan;
+/// 32.5 MiB at 2²⁰ samples) on top of the record the caller keeps; [`Parts::from_record`]
+/// splits the record itself, so that its peak is just that. Odd lengths take complex transforms
+/// of `n` points: a buffer, a plan and a scratch of 16 bytes per sample each, instead of the
+/// plan. Records longer than [`CACHED_PLAN_MAX`] are transformed with a plan made for this call
+/// and dropped after it.
+/// The second part is allocated before the buffers that die with the call, so that those are
 /// freed from the top of the heap rather than leaving a hole under long-lived data.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
+    split(a.to_vec(), dt, f_split)
+}
+
+/// [`fft_split`] of an owned record, whose buffer becomes one of the parts.
+fn split(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let n = a.len();
-    let (mut first, mut second) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    let (forward, inverse): (Box<dyn Fn(&mut [Complex<f64>])>, Box<dyn Fn(&mut [Complex<f64>])>) = if n <= CACHED_PLAN_MAX {
-        (Box::new(crate::fft::forward), Box::new(crate::fft::inverse))
-    } else {
-        let mut planner = rustfft::FftPlanner::new();
-        let (f, i) = (planner.plan_fft_forward(n), planner.plan_fft_inverse(n));
-        (Box::new(move |b: &mut [Complex<f64>]| f.process(b)), Box::new(move |b: &mut [Complex<f64>]| i.process(b)))
-    };
-    let mut buf: Vec<Complex<f64>> = a.iter().map(|&x| Complex::new(x, 0.0)).collect();
-    forward(&mut buf);
+    let mut second = vec![0.0; n];
+    let mut dft = RealDft::new(n);
+    let mut spectrum = vec![ZERO; n / 2 + 1];
+    dft.forward(&mut a, &mut spectrum);
     // A relative tolerance keeps a bin that is f_split up to round-off in the low part.
     let edge = f_split * (1.0 + 1e-12);
-    let is_low: Vec<bool> = (0..n).map(|k| bin_frequency(k, n, dt) <= edge).collect();
-    let n_low = is_low.iter().filter(|&&l| l).count();
-    // The part whose bins are fewer is set aside; the other is transformed first.
-    let aside_is_low = n_low <= n - n_low;
-    let aside: Vec<(usize, Complex<f64>)> = (0..n).filter(|&k| is_low[k] == aside_is_low).map(|k| (k, buf[k])).collect();
-    drop(is_low);
-    for &(k, _) in &aside {
-        buf[k] = Complex::new(0.0, 0.0);
-    }
-    let scale = 1.0 / n as f64;
-    let real = |buf: &mut Vec<Complex<f64>>, out: &mut Vec<f64>| {
-        inverse(buf);
-        out.extend(buf.iter().map(|c| c.re * scale));
-    };
-    real(&mut buf, &mut first);
-    buf.fill(Complex::new(0.0, 0.0));
-    for (k, c) in aside {
-        buf[k] = c;
-    }
-    real(&mut buf, &mut second);
+    let n_low = (0..spectrum.len()).take_while(|&k| bin_frequency(k, n, dt) <= edge).count();
+    // The part whose bins are fewer is set aside; the other is transformed first, into `a`.
+    let aside_is_low = 2 * n_low <= spectrum.len();
+    let aside_bins = if aside_is_low { 0..n_low } else { n_low..spectrum.len() };
+    let aside = spectrum[aside_bins.clone()].to_vec();
+    spectrum[aside_bins.clone()].fill(ZERO);
+    dft.inverse(&mut spectrum, &mut a);
+    spectrum.fill(ZERO);
+    spectrum[aside_bins].copy_from_slice(&aside);
+    drop(aside);
+    dft.inverse(&mut spectrum, &mut second);
     if aside_is_low {
-        (second, first)
+        (second, a)
     } else {
-        (first, second)
+        (a, second)
     }
 }
 
-/// Longest record whose FFT plans the split leaves in the per-thread planner of `crate::fft`
-/// for reuse. The plans of a length take about 32 bytes per sample (twiddles of the forward and
-/// the inverse transform): kept for every length a thread ever saw, those of one 2²⁰-sample
-/// record would pin 32 MiB for the life of the process, twice what the FMU instance itself
-/// keeps. Planning costs about one transform (45 of 170 ms for a 2²⁰-point split); up to this
-/// length the plans take at most 2 MiB and are kept (Bluestein plans of awkward lengths cost
-/// more to make than to run).
+/// Real DFTs of one length `n` by one forward complex FFT plan. For even `n` the plan has `n/2`
+/// points and transforms the samples packed in pairs, `z[m] = x[2m] + i·x[2m+1]`; the half
+/// spectrum follows from `Z[k]` and `Z[n/2 − k]` (half the work and the memory of a complex
+/// transform of the record). Odd `n` take a complex transform of `n` points. An inverse is the
+/// forward transform of the conjugate, conjugated, so that the one plan serves both directions.
+struct RealDft {
+    n: usize,
+    fft: Arc<dyn Fft<f64>>,
+    scratch: Vec<Complex<f64>>,
+    twiddles: Twiddles,
+}
+
+impl RealDft {
+    fn new(n: usize) -> Self {
+        let len = if n % 2 == 0 { n / 2 } else { n };
+        let fft = if n <= CACHED_PLAN_MAX { crate::fft::plan(len) } else { FftPlanner::new().plan_fft_forward(len) };
+        let scratch_len = if n % 2 == 0 { fft.get_outofplace_scratch_len() } else { fft.get_inplace_scratch_len() };
+        RealDft { n, fft, scratch: vec![ZERO; scratch_len], twiddles: Twiddles::new(n) }
+    }
+
+    /// The half spectrum `X[0 ..= n/2]` of `x` (unnormalised) into `spectrum`; `x` is overwritten.
+    fn forward(&mut self, x: &mut [f64], spectrum: &mut [Complex<f64>]) {
+        if self.n % 2 == 1 {
+            let mut buf: Vec<_> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
+            self.fft.process_with_scratch(&mut buf, &mut self.scratch);
+            spectrum.copy_from_slice(&buf[..spectrum.len()]);
+            return;
+        }
+        let half = self.n / 2;
+        self.fft.process_outofplace_with_scratch(as_complex(x), &mut spectrum[..half], &mut self.scratch);
+        // With E, O the spectra of the even and odd samples: Z[k] = E[k] + i·O[k] and
+        // conj Z[half − k] = E[k] − i·O[k] (Z[half] = Z[0]); X[k] = E[k] + w^k·O[k] and
+        // X[half − k] = conj(E[k] − w^k·O[k]), w = e^{−2πi/n}.
+        for k in 0..=half / 2 {
+            let j = half - k;
+            let (zk, zj) = (spectrum[k], spectrum[if k == 0 { 0 } else { j }]);
+            let even = (zk + zj.conj()) * 0.5;
+            let odd = (zk - zj.conj()) * Complex::new(0.0, -0.5);
+            let t = self.twiddles.get(k) * odd;
+            spectrum[k] = even + t;
+            spectrum[j] = (even - t).conj();
+        }
+    }
+
+    /// `x` (normalised) from its half spectrum `X[0 ..= n/2]`; `spectrum` is overwritten.
+    fn inverse(&mut self, spectrum: &mut [Complex<f64>], x: &mut [f64]) {
+        let scale = 1.0 / self.n as f64;
+        if self.n % 2 == 1 {
+            // The whole (Hermitian) spectrum, conjugated.
+            let h = spectrum.len();
+            let mut buf: Vec<_> = (0..self.n).map(|k| if k < h { spectrum[k].conj() } else { spectrum[self.n - k] }).collect();
+            self.fft.process_with_scratch(&mut buf, &mut self.scratch);
+            x.iter_mut().zip(&buf).for_each(|(v, c)| *v = c.re * scale);
+            return;
+        }
+        let half = self.n / 2;
+        // The packed spectrum 2·Z[k] = s + i·d (the inverse of the forward step's relations),
+        // and 2·Z[half − k] = conj s + i·conj d; written conjugated.
+        for k in 0..=half / 2 {
+            let j = half - k;
+            let (xk, xj) = (spectrum[k], spectrum[j]);
+            let s = xk + xj.conj();
+            let d = (xk - xj.conj()) * self.twiddles.get(k).conj();
+            let i_d = Complex::new(-d.im, d.re);
+            spectrum[k] = (s + i_d).conj();
+            spectrum[j] = s - i_d;
+        }
+        self.fft.process_outofplace_with_scratch(&mut spectrum[..half], as_complex(x), &mut self.scratch);
+        // x[2m] + i·x[2m+1] = conj(result[m]) / n (the 1/2 of Z folded in).
+        for pair in x.chunks_exact_mut(2) {
+            pair[0] *= scale;
+            pair[1] *= -scale;
+        }
+    }
+}
+
+/// `x` as the complex numbers `x[2m] + i·x[2m+1]`, in place (`x.len()` even).
+fn as_complex(x: &mut [f64]) -> &mut [Complex<f64>] {
+    // SAFETY: `Complex<f64>` is `#[repr(C)]` with fields `re`, `im` (num-complex documents it
+    // as layout-compatible with `[f64; 2]`): same alignment as f64, twice the size; the slice
+    // borrows `x` mutably for its whole lifetime.
+    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast(), x.len() / 2) }
+}
+
+/// `w^k = e^{−2πik/n}` for `k ≤ n/4` as the product of a coarse and a fine table entry (about
+/// `√n` entries rather than `n/4`: 4 MiB less at 2²⁰ samples; within 2 ulp of `sin_cos`).
+struct Twiddles {
+    bits: u32,
+    fine: Vec<Complex<f64>>,
+    coarse: Vec<Complex<f64>>,
+}
+
+impl Twiddles {
+    fn new(n: usize) -> Self {
+        let quarter = n / 4;
+        let bits = (usize::BITS - quarter.leading_zeros()).div_ceil(2);
+        let w = |k: usize| {
+            let (s, c) = (-2.0 * std::f64::consts::PI * k as f64 / n as f64).sin_cos();
+            Complex::new(c, s)
+        };
+        let fine = (0..1 << bits).map(w).collect();
+        let coarse = (0..=quarter >> bits).map(|i| w(i << bits)).collect();
+        Twiddles { bits, fine, coarse }
+    }
+
+    fn get(&self, k: usize) -> Complex<f64> {
+        self.coarse[k >> self.bits] * self.fine[k & ((1 << self.bits) - 1)]
+    }
+}
+
+/// Longest record whose FFT plan the split leaves in the per-thread planner of `crate::fft`
+/// for reuse. The plan of a record takes about 8 bytes per sample (the twiddles of `n/2`
+/// points; 16 for odd lengths): kept for every length a thread ever saw, that of one
+/// 2²⁰-sample record would pin 8 MiB for the life of the process, half of what the FMU
+/// instance itself keeps. Planning costs about one transform; up to this length the plans take
+/// at most 1 MiB and are kept (Bluestein plans of awkward lengths cost more to make than to run).
 pub const CACHED_PLAN_MAX: usize = 1 << 16;
 
 /// Damping ratios of the two sections of a 4th-order Butterworth low-pass: `sin(π/8)`, `sin(3π/8)`.
@@ -182,6 +333,32 @@ mod tests {
             let want_low = (2.0 * std::f64::consts::PI * 5.0 * t).sin() + 0.5 * (2.0 * std::f64::consts::PI * 15.0 * t).cos();
             assert!((low[k] - want_low).abs() < 1e-12);
             assert!((low[k] + high[k] - a[k]).abs() < 1e-12);
+        }
+    }
+
+    /// The packed real transforms equal a direct DFT, forward and back, for even lengths (with
+    /// `n/2` odd and even, and a non-power of two) and odd ones, incl. the shortest.
+    #[test]
+    fn real_dft_is_the_dft() {
+        for n in [2usize, 3, 6, 7, 8, 30, 64, 1000, 1001] {
+            let x: Vec<f64> = (0..n).map(|k| ((k * 7919) % 113) as f64 / 50.0 - 1.0).collect();
+            let mut dft = RealDft::new(n);
+            let (mut work, mut spectrum) = (x.clone(), vec![ZERO; n / 2 + 1]);
+            dft.forward(&mut work, &mut spectrum);
+            let scale: f64 = x.iter().map(|v| v.abs()).sum();
+            for (k, got) in spectrum.iter().enumerate() {
+                let want: Complex<f64> = x
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &v)| v * Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * (j * k % n) as f64 / n as f64))
+                    .sum();
+                assert!((got - want).norm() < 1e-13 * scale, "n = {n}, bin {k}: {got} vs {want}");
+            }
+            let mut back = vec![0.0; n];
+            dft.inverse(&mut spectrum, &mut back);
+            for (b, v) in back.iter().zip(&x) {
+                assert!((b - v).abs() < 1e-14, "n = {n}: {b} vs {v}");
+            }
         }
     }
 

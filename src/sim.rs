@@ -9,7 +9,7 @@ use crate::design::Design;
 use crate::lti::{Discrete, EigenError, LinearSystem};
 use crate::params::Params;
 use crate::plant::{ClosedLoop, Input, Output, FIRST_ORDER_HOLD, NW, NX, NY};
-use crate::signal::Reference;
+use crate::signal::{Parts, Reference};
 use nalgebra::Complex;
 use std::sync::Arc;
 
@@ -20,6 +20,8 @@ pub enum Excitation {
     /// (shared, so that saving an FMU state does not copy the record). A simulation that is
     /// given the only handle keeps just `low` and `high` (it never reads `a`).
     Record(Arc<Reference>),
+    /// The split parts of a record alone ([`Parts::from_record`]), as an FMU instance keeps them.
+    Parts(Arc<Parts>),
     /// `a_in` streamed step by step and split causally at `f_split` (Hz).
     Stream { f_split: f64 },
 }
@@ -53,17 +55,11 @@ const CACHE_SIZE: usize = 8;
 enum Samples {
     /// A reference shared with the caller: read in place, nothing copied.
     Shared(Arc<Reference>),
-    /// A reference handed over to the simulation alone: only the two parts the loop reads are
-    /// kept. The scaled record `a = low + high` is not needed to simulate, and dropping it cuts
-    /// the memory of an FMU instance by a third (16 instead of 24 MiB at 2²⁰ samples).
+    /// Only the two parts the loop reads: given as such, or a reference handed over to the
+    /// simulation alone. The scaled record `a = low + high` is not needed to simulate, and not
+    /// keeping it cuts the memory of an FMU instance by a third (16 instead of 24 MiB at 2²⁰
+    /// samples).
     Parts(Arc<Parts>),
-}
-
-#[derive(Debug)]
-struct Parts {
-    dt: f64,
-    low: Vec<f64>,
-    high: Vec<f64>,
 }
 
 impl Samples {
@@ -190,6 +186,7 @@ impl Simulation {
     pub fn new(p: &Params, design: &Design, excitation: Excitation) -> Self {
         let (stream, record) = match excitation {
             Excitation::Record(r) => (None, Some(Samples::new(r))),
+            Excitation::Parts(p) => (None, Some(Samples::Parts(p))),
             Excitation::Stream { f_split } => (Some(f_split), None),
         };
         let sys = ClosedLoop::new(p, design, stream).linear_system();

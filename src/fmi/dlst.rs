@@ -13,7 +13,7 @@ use crate::design::{design, Design};
 use crate::params::Params;
 use crate::plant::{Output, NX};
 use crate::records::read_record;
-use crate::signal::{Reference, SignalParams};
+use crate::signal::{Parts, SignalParams};
 use crate::sim::{Excitation, Simulation};
 use model_description::{Causality, Initial, Variability};
 use std::path::{Path, PathBuf};
@@ -99,9 +99,10 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
             let dt = (c.dt > 0.0).then_some(c.dt);
             read_record(&resolve(&c.file, resources), dt).map_err(|e| format!("signal.file: {e}"))?
         };
-        let reference = Reference::from_record(&record, &c.signal).map_err(|e| e.to_string())?;
-        let (duration, dt) = (reference.duration(), reference.dt);
-        (Excitation::Record(Arc::new(reference)), duration, dt)
+        // The record is split in its own buffer and only the parts are kept (MODEL.md §4).
+        let parts = Parts::from_record(record, &c.signal).map_err(|e| e.to_string())?;
+        let (duration, dt) = (parts.duration(), parts.dt);
+        (Excitation::Parts(Arc::new(parts)), duration, dt)
     };
     let sim = Simulation::new(&c.params, &design, excitation);
     let max_real_part = sim
