@@ -322,6 +322,15 @@ fn uniform_step(times: &[f64], given: Option<f64>) -> Result<f64, (Option<usize>
     const TOL: f64 = 1e-6;
     let n = times.len();
     let mean = (times[n - 1] - times[0]) / (n - 1) as f64;
+    // Finite times can span more than f64::MAX (-1e308 … 1e308); every check below would pass
+    // on the NaN deviations and the step would be infinite.
+    if !mean.is_finite() {
+        let (first, last) = (times[0], times[n - 1]);
+        return Err((
+            None,
+            format!("time span {first} s to {last} s is out of range"),
+        ));
+    }
     let deviation = |k: usize| (times[k] - times[k - 1] - mean).abs();
     let worst = (1..n)
         .max_by(|&i, &j| deviation(i).total_cmp(&deviation(j)))
@@ -590,6 +599,11 @@ mod tests {
         }
         let e = err_cols("t a\n0 1\nx 2\n", None);
         assert!(e.line == Some(3) && e.message.contains("\"x\""), "{e}");
+        let e = err_cols("-1e308 1\n1e308 2\n", None);
+        assert!(
+            e.line.is_none() && e.message.contains("out of range"),
+            "{e}"
+        );
         let e = err_cols("0 1\n0.01 inf\n", None);
         assert!(e.line == Some(2) && e.message.contains("non-finite"), "{e}");
         let e = err_cols("# only\n0 1\n", None);
