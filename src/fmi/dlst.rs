@@ -11,7 +11,7 @@ use super::variables::{by_vr, guid, variables, Access, InputSlot};
 use super::{Message, Model, StepError, VarInfo, VarType};
 use crate::design::{design, Design};
 use crate::params::Params;
-use crate::plant::{Output, NX};
+use crate::plant::{Output, NX, NY};
 use crate::records::read_record;
 use crate::signal::{Parts, SignalParams};
 use crate::sim::{Excitation, Simulation};
@@ -154,7 +154,9 @@ impl DlstFmu {
         Ok(())
     }
 
-    fn check_physical(&self) -> Result<(), String> {
+    /// The watchdog, given every output `y` at the current time (computed once per step for it
+    /// and the capacity checks).
+    fn check_physical(&self, y: &[f64; NY]) -> Result<(), String> {
         let Some(p) = &self.prepared else { return Ok(()) };
         let sim = &p.sim;
         if let Some(i) = sim.state().iter().position(|v| !v.is_finite()) {
@@ -167,7 +169,7 @@ impl DlstFmu {
             (Output::UpperPl, "upper.PL", p.params.upper.Ps, "upper.Ps"),
         ];
         for (o, name, bound, bound_name) in checks {
-            let v = sim.output(o);
+            let v = y[o as usize];
             if v.abs() > WATCHDOG_FACTOR * bound {
                 return Err(format!(
                     "{name} = {v:.4e} exceeds {WATCHDOG_FACTOR} × {bound_name} at t = {:.6} s: the closed loop is \
@@ -384,7 +386,8 @@ impl Model for DlstFmu {
         x0[..n].copy_from_slice(p.sim.state());
         p.sim.set_inputs(self.f_ext, self.a_in);
         p.sim.advance(h);
-        if let Err(e) = self.check_physical() {
+        let y = p.sim.outputs();
+        if let Err(e) = self.check_physical(&y) {
             // Back to the step's start, the last point with physical values: the outputs are
             // never garbage, and the importer may still terminate (keeping its results), set an
             // earlier FMU state or reset.
@@ -397,7 +400,7 @@ impl Model for DlstFmu {
         }
         let p = self.prepared.as_ref().expect("prepared above");
         let t = self.start_time + p.sim.time();
-        let warnings = self.peaks.update(&p.params, t, |o| p.sim.output(o));
+        let warnings = self.peaks.update(&p.params, t, |o| y[o as usize]);
         Ok(warnings.into_iter().map(Message::Warning).collect())
     }
 
@@ -538,7 +541,7 @@ mod tests {
             assert!(t < 100.0, "no divergence");
         };
         assert!(e.contains("exceeds") && e.contains("fmi2LastSuccessfulTime"), "{e}");
-        assert!(m.check_physical().is_ok());
+        assert!(m.check_physical(&m.prepared.as_ref().unwrap().sim.outputs()).is_ok());
     }
 
     #[test]
