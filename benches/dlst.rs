@@ -502,7 +502,7 @@ fn write_at2(record: &Record, name: &str) -> PathBuf {
     use std::io::Write;
     let path = std::env::temp_dir().join(name);
     let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-    writeln!(f, "PEER NGA STRONG MOTION DATABASE RECORD\n{}\nACCELERATION TIME SERIES IN UNITS OF G", record.name).unwrap();
+    writeln!(f, "TILED RECORD IN PEER AT2 LAYOUT\n{}\nACCELERATION TIME SERIES IN UNITS OF G", record.name).unwrap();
     writeln!(f, "NPTS= {:>7}, DT= {:.4} SEC", record.accel.len(), record.dt).unwrap();
     for chunk in record.accel.chunks(5) {
         for a in chunk {
