@@ -10,7 +10,9 @@
 //! scaling table (time per sample against the record length) and the memory report (a counting
 //! global allocator: bytes an FMU instance keeps, and its transient peak, with a 2^20-sample
 //! record). `DLST_BENCH_PROFILE=<workload>` runs one workload once, without criterion, for
-//! `valgrind --tool=callgrind --toggle-collect='*profile_*'` (workloads: see [`profile`]).
+//! `valgrind --tool=callgrind --toggle-collect='*profile_*'` (workloads: see [`profile`]);
+//! `DLST_BENCH_TIME=<runs>` times the whole Taft run through both APIs for `scripts/bench.py`
+//! ([`time_runs`]).
 //!
 //! Records: Taft (`RSN15_KERN_TAF021.AT2`) from `$DLST_MOTIONS` or `../shared/ground_motions`;
 //! without it the built-in synthetic record is used and a note says so.
@@ -696,6 +698,43 @@ fn profile(what: &str) {
     println!("{what}: {n} steps of {H} s (Taft duration {} s)", r.duration());
 }
 
+/// `DLST_BENCH_TIME=<runs>`: the whole Taft run through the C API (`taft/fmu_c_api_1ms`) and
+/// through the Rust API (`taft/simulation_1ms`), `runs` times each, alternating, after one
+/// warm-up run, and an instance's set-up alone (instantiate … initialise, free); prints
+/// `time <id> <median ns>`. For `scripts/bench.py`, which alternates this
+/// with scipy's run so that both are timed within a second of each other: this 2-core VM's
+/// speed drifts by up to 2× over minutes, more than the ratios it measures.
+fn time_runs(runs: usize) {
+    let (record, path) = taft();
+    let r = reference(&record);
+    let file = file_of(&path);
+    let (p, n) = (Params::default(), steps(r.duration()));
+    let mut ns: [Vec<f64>; 3] = Default::default();
+    let timed = |f: &mut dyn FnMut()| {
+        let t = Instant::now();
+        f();
+        t.elapsed().as_nanos() as f64
+    };
+    for i in 0..=runs {
+        let t = [
+            timed(&mut || {
+                black_box(fmu_run(&file, n));
+            }),
+            timed(&mut || {
+                black_box(sim_run(&p, &r, n));
+            }),
+            timed(&mut || drop(black_box(Fmu::new(&file)))),
+        ];
+        if i > 0 {
+            ns.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
+        }
+    }
+    for (id, mut v) in ["taft/fmu_c_api_1ms", "taft/simulation_1ms", "fmu_instantiate_initialise_free"].into_iter().zip(ns) {
+        v.sort_by(f64::total_cmp);
+        println!("time {id} {}", v[v.len() / 2]);
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 
 /// The benchmark-name filter given on the command line, if any (criterion's own parsing).
@@ -717,6 +756,10 @@ fn filter() -> Option<String> {
 }
 
 fn main() {
+    if let Some(runs) = std::env::var("DLST_BENCH_TIME").ok().and_then(|v| v.parse().ok()) {
+        time_runs(runs);
+        return;
+    }
     if let Ok(what) = std::env::var("DLST_BENCH_PROFILE") {
         if what == "rss" {
             rss_child();

@@ -16,7 +16,10 @@ What it does (docs/PERFORMANCE.md has the figures):
    ``getReal`` of four outputs each step), the same loop with the ctypes calls timed (the FMU's
    share of the loop), ``lsim`` on the 1 ms grid and on the record's grid, and ``solve_ivp``.
 4. Runs the criterion benchmarks ``taft/`` and ``step/`` of ``benches/dlst.rs`` in the same run
-   (skip with ``--no-rust``) and prints the ratios.
+   (skip with ``--no-rust``) and prints the ratios; the ratios to lsim are also timed in rounds
+   that alternate the Rust runs and lsim within a second (``DLST_BENCH_TIME``), the figures the
+   targets are judged by: on a shared VM the speed drifts by up to 2x between the criterion runs
+   and the scipy timings minutes later.
 
 numpy/scipy run single-threaded (``OPENBLAS_NUM_THREADS=1``, like the FMU; on 2 cores threaded
 BLAS only slows the small products of lsim down).
@@ -281,6 +284,23 @@ def rust_medians(ids):
     return medians
 
 
+def interleaved(lsim_run, rounds, runs=15):
+    """Ratios lsim / Rust of rounds that each time the Rust runs (``DLST_BENCH_TIME``: the whole
+    Taft run through the C API and the Rust API, median of ``runs``) and right after them lsim
+    (median of 3): both within about a second, so a drift of the machine's speed, which reaches
+    2x over minutes on a shared VM, cancels. Returns ``[(c_api_ratio, rust_ratio, t_lsim, t_c)]``."""
+    out = []
+    env = {**os.environ, "DLST_BENCH_TIME": str(runs)}
+    for _ in range(rounds):
+        r = subprocess.run(["cargo", "bench", "-q", "--bench", "dlst"], cwd=REPO, env=env, capture_output=True,
+                           text=True, check=True)
+        t = {k: float(v) for k, v in re.findall(r"^time (\S+) (\S+)$", r.stdout, re.M)}
+        t_lsim = median_time(lsim_run, 3)
+        out.append((t_lsim / t["taft/fmu_c_api_1ms"], t_lsim / t["taft/simulation_1ms"], t_lsim,
+                    t["taft/fmu_c_api_1ms"]))
+    return out
+
+
 def median_time(f, repeat):
     ts = []
     for _ in range(repeat):
@@ -395,6 +415,7 @@ def main():
     t_lsim_1ms = median_time(lambda: signal.lsim(sys_read, u_grid, t_grid), rep)
     t_lsim_rec = median_time(lambda: signal.lsim(sys_every, u_rec, t_rec), rep)
     t_ivp = median_time(run_ivp, max(1, min(rep, 3)))
+    pairs = [] if args.no_rust else interleaved(lambda: signal.lsim(sys_read, u_grid, t_grid), max(rep, 3))
 
     loops, inits = [], []
     for _ in range(rep):
@@ -467,6 +488,12 @@ def main():
     ]:
         if rid in rust:
             print(f"  {label:<42} {base / rust[rid]:8.1f}")
+    if pairs:
+        print(f"\nratios to lsim (1 ms) timed side by side ({len(pairs)} rounds, median [min, max]; "
+              f"FMU run {ms(float(np.median([p[3] for p in pairs])))}, lsim {ms(float(np.median([p[2] for p in pairs])))}):")
+        for i, label in ((0, "lsim / FMU C API (whole Taft run)"), (1, "lsim / Rust API simulation_1ms")):
+            v = [p[i] for p in pairs]
+            print(f"  {label:<42} {np.median(v):8.1f}  [{min(v):.1f}, {max(v):.1f}]")
     if "step/fmi2DoStep_1ms" in rust and "step/advance_1ms" in rust:
         print(f"  DoStep overhead beyond advance(1 ms)       {rust['step/fmi2DoStep_1ms'] - rust['step/advance_1ms']:8.1f} ns")
 

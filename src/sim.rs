@@ -150,6 +150,16 @@ impl OutputRows {
     }
 }
 
+/// A fixed selection of `K` outputs evaluated together ([`Simulation::selection`]): their
+/// nonzero `[C | D]` coefficients in one flat list. For the few outputs read after every step
+/// (an FMU's watchdog and capacity checks, a dozen terms for ten outputs): one short loop
+/// instead of a row lookup per output or the dense product of all of them.
+#[derive(Clone, Debug)]
+pub struct Selection<const K: usize> {
+    /// `(slot in the result, column of [x; w], coefficient)`, each slot's terms in column order.
+    terms: Vec<(usize, usize, f64)>,
+}
+
 #[inline(always)]
 fn dense(m: &[f64], z: &[f64; Z_LEN]) -> [f64; NY] {
     let mut y = [0.0; NY_PAD];
@@ -316,8 +326,9 @@ impl Simulation {
         for ((d, a), b) in dw.iter_mut().zip(&w1).zip(&w0) {
             *d = a - b;
         }
-        let x = self.z;
         let n = self.n;
+        let mut x = [0.0; NX];
+        x[..n].copy_from_slice(&self.z[..n]);
         self.cache[idx].step_into(&x[..n], &w0, &dw, &mut self.z[..n]);
         self.t = t_end;
         self.set_w(w1);
@@ -342,14 +353,39 @@ impl Simulation {
     pub fn outputs(&self) -> [f64; NY] {
         self.outputs.all(&self.z)
     }
+
+    /// The selection of `outputs`, to be read with [`Self::selected`].
+    pub fn selection<const K: usize>(&self, outputs: [Output; K]) -> Selection<K> {
+        let rows = &self.outputs;
+        let terms = outputs
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &o)| rows.entries[rows.start[o as usize]..rows.start[o as usize + 1]].iter().map(move |&(j, c)| (k, j, c)))
+            .collect();
+        Selection { terms }
+    }
+
+    /// The selected outputs at the current time, each the same to the bit as [`Self::output`]
+    /// (the same terms summed in the same order from `+0`).
+    #[inline]
+    pub fn selected<const K: usize>(&self, s: &Selection<K>) -> [f64; K] {
+        let mut y = [0.0; K];
+        for &(k, j, c) in &s.terms {
+            if let Some(v) = y.get_mut(k) {
+                *v += c * self.z[j & (Z_LEN - 1)];
+            }
+        }
+        y
+    }
 }
 
 /// `x.floor()`; `as` truncation for `x ≥ 0` (the same value, without the libm call that
-/// baseline x86-64 needs for `floor`).
+/// baseline x86-64 needs for `floor`; through `i64`, one instruction each way, where `u64`
+/// takes a dozen).
 #[inline]
 fn floor(x: f64) -> f64 {
     if (0.0..9.0e15).contains(&x) {
-        (x as u64) as f64
+        (x as i64) as f64
     } else {
         x.floor()
     }
@@ -415,7 +451,8 @@ mod tests {
         }
     }
 
-    /// The sparse outputs are the dense `C·x + D·w` (summed in column order) to the bit.
+    /// The sparse outputs and selections are the dense `C·x + D·w` (summed in column order) to
+    /// the bit.
     #[test]
     fn sparse_outputs_are_the_dense_product() {
         let p = Params::default();
@@ -438,6 +475,11 @@ mod tests {
                 }
                 assert_eq!(y[i].to_bits(), dense.to_bits(), "output {i}");
                 assert_eq!(sim.output(crate::plant::OUTPUTS[i]).to_bits(), dense.to_bits());
+            }
+            let picked = [crate::plant::OUTPUTS[3], crate::plant::OUTPUTS[NY - 1], crate::plant::OUTPUTS[3]];
+            let selected = sim.selected(&sim.selection(picked));
+            for (v, o) in selected.iter().zip(picked) {
+                assert_eq!(v.to_bits(), y[o as usize].to_bits(), "{o:?}");
             }
         }
     }

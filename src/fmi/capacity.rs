@@ -39,24 +39,47 @@ pub struct Peaks {
     pub warned: u8,
 }
 
+/// The capacity of every check for one parameter set (computed once per run, not per step).
+pub fn capacities(p: &Params) -> [f64; CHECKS.len()] {
+    CHECKS.each_ref().map(|c| (c.capacity)(p))
+}
+
 impl Peaks {
-    /// Updates the peaks with the current outputs (`output(o)`) and returns a warning for each
-    /// capacity exceeded for the first time.
-    pub fn update(&mut self, p: &Params, t: f64, output: impl Fn(Output) -> f64) -> Vec<String> {
-        let mut warnings = Vec::new();
-        for (i, c) in CHECKS.iter().enumerate() {
-            let v = output(c.quantity).abs();
+    /// Updates the peaks with `quantities` (check `i`'s output in slot `i`) at time `t` against
+    /// `capacities` ([`capacities`]) and returns a warning for each capacity exceeded for the
+    /// first time. Called after every step: the comparisons are branch-free, the warnings
+    /// formatted apart.
+    #[inline]
+    pub fn update(&mut self, capacities: &[f64; CHECKS.len()], t: f64, quantities: &[f64; CHECKS.len()]) -> Vec<String> {
+        let mut exceeded = 0u8;
+        let y = quantities.map(f64::abs);
+        for (i, (&v, &capacity)) in y.iter().zip(capacities).enumerate() {
             self.values[i] = self.values[i].max(v);
-            let capacity = (c.capacity)(p);
-            if v > capacity && self.warned & (1 << i) == 0 {
-                self.warned |= 1 << i;
-                warnings.push(format!(
-                    "{} = {v:.4e} {} exceeds its capacity {} = {capacity:.4e} at t = {t:.6} s (reported once; the \
-                     linear model goes on, a real actuator would not)",
-                    c.what, c.unit, c.capacity_name
-                ));
-            }
+            exceeded |= u8::from(v > capacity) << i;
         }
-        warnings
+        let new = exceeded & !self.warned;
+        if new == 0 {
+            return Vec::new();
+        }
+        self.warned |= new;
+        warnings(new, capacities, t, &y)
     }
+}
+
+/// The warnings of the checks in the bit set `new`, given `|quantity|` of each check.
+#[cold]
+fn warnings(new: u8, capacities: &[f64; CHECKS.len()], t: f64, y: &[f64; CHECKS.len()]) -> Vec<String> {
+    let checks = CHECKS.iter().zip(capacities).enumerate().filter(|(i, _)| new & (1 << i) != 0);
+    checks
+        .map(|(i, (c, capacity))| {
+            format!(
+                "{} = {:.4e} {} exceeds its capacity {} = {capacity:.4e} at t = {t:.6} s (reported once; the linear \
+                 model goes on, a real actuator would not)",
+                c.what,
+                y[i],
+                c.unit,
+                c.capacity_name
+            )
+        })
+        .collect()
 }

@@ -6,16 +6,16 @@
 //! `fmi2DoStep`; the record reference is interpolated linearly between its samples (MODEL.md §4)
 //! independently of the communication step.
 
-use super::capacity::Peaks;
+use super::capacity::{capacities, Peaks, CHECKS};
 use super::variables::{by_vr, guid, variables, Access, InputSlot};
 use super::{Message, Model, StepError, VarInfo, VarType};
 use crate::design::{design, Design};
 use crate::params::Params;
-use crate::plant::{Output, NX, NY};
+use crate::plant::{Output, NX};
 use crate::records::read_record;
 use crate::signal::{Parts, SignalParams};
-use crate::sim::{Excitation, Simulation};
-use model_description::{Causality, Initial, Variability};
+use crate::sim::{Excitation, Selection, Simulation};
+use model_description::{Causality, Initial};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
@@ -72,6 +72,38 @@ pub struct Prepared {
     /// Largest real part of the coupled closed-loop eigenvalues (1/s).
     pub max_real_part: f64,
     pub sim: Simulation,
+    /// The outputs read after every step: the quantities of the capacity checks ([`CHECKS`]),
+    /// then the ones the watchdog bounds ([`WATCHED`]).
+    watched: Selection<N_WATCHED>,
+    /// The watchdog's bounds on [`WATCHED`]: `WATCHDOG_FACTOR ×` the bound.
+    limits: [f64; WATCHED.len()],
+    /// The capacity of every check ([`CHECKS`]).
+    capacities: [f64; CHECKS.len()],
+}
+
+impl Prepared {
+    /// The watchdog at the current time, given `y` = [`Self::watched`] now: `Err` names the
+    /// quantity that left physical bounds (`start_time` places the message on the importer's
+    /// time axis).
+    fn check_physical(&self, y: &[f64; N_WATCHED], start_time: f64) -> Result<(), String> {
+        let state = self.sim.state();
+        // One sum instead of a test per value: `v·0` is NaN exactly when `v` is not finite.
+        if state.iter().fold(0.0, |s, v| s + v * 0.0) != 0.0 {
+            let i = state.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(format!("state {i} of the closed loop became non-finite"));
+        }
+        for ((&(_, name, _, bound_name), &limit), &v) in WATCHED.iter().zip(&self.limits).zip(&y[CHECKS.len()..]) {
+            if v.abs() > limit {
+                return Err(format!(
+                    "{name} = {v:.4e} exceeds {WATCHDOG_FACTOR} × {bound_name} at t = {:.6} s: the closed loop is \
+                     diverging (closedLoop.maxRealPart = {:.4e} 1/s)",
+                    start_time + self.sim.time(),
+                    self.max_real_part
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Resolves `signal.file`: absolute paths as they are; relative ones in the FMU's resources
@@ -110,12 +142,30 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
         .map_err(|e| e.to_string())?
         .iter()
         .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    Ok(Prepared { params: c.params.clone(), design, duration, sample_step, max_real_part, sim })
+    let watched = sim.selection(std::array::from_fn(|i| match CHECKS.get(i) {
+        Some(check) => check.quantity,
+        None => WATCHED[i - CHECKS.len()].0,
+    }));
+    let limits = WATCHED.map(|(.., bound, _)| WATCHDOG_FACTOR * bound(&c.params));
+    let capacities = capacities(&c.params);
+    Ok(Prepared { params: c.params.clone(), design, duration, sample_step, max_real_part, sim, watched, limits, capacities })
 }
 
 /// Responses beyond this many strokes (or supply pressures) are not physical: the watchdog
 /// discards the step (`fmi2Discard`) and keeps the instance at the step's start.
 const WATCHDOG_FACTOR: f64 = 100.0;
+
+/// What the watchdog bounds: an output, its name, the parameter bounding it and that one's name.
+type Watched = (Output, &'static str, fn(&Params) -> f64, &'static str);
+const WATCHED: [Watched; 4] = [
+    (Output::LowerU, "lower.u", |p| p.lower.stroke, "lower.stroke"),
+    (Output::RelativeU, "relative.u", |p| p.upper.stroke, "upper.stroke"),
+    (Output::LowerPl, "lower.PL", |p| p.lower.Ps, "lower.Ps"),
+    (Output::UpperPl, "upper.PL", |p| p.upper.Ps, "upper.Ps"),
+];
+
+/// Outputs read after every step ([`Prepared::watched`]).
+const N_WATCHED: usize = CHECKS.len() + WATCHED.len();
 
 /// The FMU model.
 #[derive(Clone, Debug)]
@@ -133,13 +183,20 @@ pub struct DlstFmu {
 
 impl DlstFmu {
     /// The prepared state, computed on first use after a parameter change.
+    #[inline]
     fn prepared(&mut self) -> Result<&mut Prepared, String> {
         if self.prepared.is_none() {
-            let mut p = prepare(&self.config, self.resources.as_deref())?;
-            p.sim.set_inputs(self.f_ext, self.a_in);
-            self.prepared = Some(p);
+            self.prepare()?;
         }
         Ok(self.prepared.as_mut().expect("just prepared"))
+    }
+
+    #[cold]
+    fn prepare(&mut self) -> Result<(), String> {
+        let mut p = prepare(&self.config, self.resources.as_deref())?;
+        p.sim.set_inputs(self.f_ext, self.a_in);
+        self.prepared = Some(p);
+        Ok(())
     }
 
     /// Changes the configuration if the result is still physical; the design is redone later.
@@ -154,32 +211,20 @@ impl DlstFmu {
         Ok(())
     }
 
-    /// The watchdog, given every output `y` at the current time (computed once per step for it
-    /// and the capacity checks).
-    fn check_physical(&self, y: &[f64; NY]) -> Result<(), String> {
-        let Some(p) = &self.prepared else { return Ok(()) };
-        let sim = &p.sim;
-        if let Some(i) = sim.state().iter().position(|v| !v.is_finite()) {
-            return Err(format!("state {i} of the closed loop became non-finite"));
-        }
-        let checks = [
-            (Output::LowerU, "lower.u", p.params.lower.stroke, "lower.stroke"),
-            (Output::RelativeU, "relative.u", p.params.upper.stroke, "upper.stroke"),
-            (Output::LowerPl, "lower.PL", p.params.lower.Ps, "lower.Ps"),
-            (Output::UpperPl, "upper.PL", p.params.upper.Ps, "upper.Ps"),
-        ];
-        for (o, name, bound, bound_name) in checks {
-            let v = y[o as usize];
-            if v.abs() > WATCHDOG_FACTOR * bound {
-                return Err(format!(
-                    "{name} = {v:.4e} exceeds {WATCHDOG_FACTOR} × {bound_name} at t = {:.6} s: the closed loop is \
-                     diverging (closedLoop.maxRealPart = {:.4e} 1/s)",
-                    self.start_time + sim.time(),
-                    p.max_real_part
-                ));
+    #[inline(never)]
+    fn get_real_other(&mut self, vr: u32) -> Result<f64, String> {
+        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
+            Access::RealParam { get, .. } => Ok(get(&self.config)),
+            Access::Calculated(get) => Ok(get(self.prepared()?)),
+            Access::Input(InputSlot::FExt) => Ok(self.f_ext),
+            Access::Input(InputSlot::AIn) => Ok(self.a_in),
+            Access::Output(o) => {
+                let o = *o;
+                Ok(self.prepared()?.sim.output(o))
             }
+            Access::Peak(i) => Ok(self.peaks.values[*i]),
+            _ => Err(unexpected(vr)),
         }
-        Ok(())
     }
 
     fn input_mut(&mut self, slot: InputSlot) -> &mut f64 {
@@ -190,9 +235,10 @@ impl DlstFmu {
     }
 }
 
-/// Causality, variability, initial and FMI base type of every variable, computed once.
-fn infos() -> &'static [(Causality, Variability, Option<Initial>, VarType)] {
-    static INFOS: OnceLock<Vec<(Causality, Variability, Option<Initial>, VarType)>> = OnceLock::new();
+/// FMI base type and what the wrapper checks of every variable, computed once (the wrapper asks
+/// for each value of each `fmi2Get*`/`fmi2Set*` call).
+fn infos() -> &'static [(VarType, VarInfo)] {
+    static INFOS: OnceLock<Vec<(VarType, VarInfo)>> = OnceLock::new();
     INFOS.get_or_init(|| {
         variables()
             .iter()
@@ -213,7 +259,8 @@ fn infos() -> &'static [(Causality, Variability, Option<Initial>, VarType)] {
                     Causality::Input => None,
                     _ => Some(Initial::Calculated),
                 };
-                (v.causality(), v.variability(), initial, ty)
+                let info = VarInfo { name: v.name.as_str(), causality: v.causality(), variability: v.variability(), initial };
+                (ty, info)
             })
             .collect()
     })
@@ -263,23 +310,17 @@ impl Model for DlstFmu {
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
         let i = (vr as usize).checked_sub(1)?;
-        let &(causality, variability, initial, t) = infos().get(i)?;
-        (t == ty).then_some(VarInfo { name: variables()[i].name.as_str(), causality, variability, initial })
+        infos().get(i).filter(|(t, _)| *t == ty).map(|&(_, info)| info)
     }
 
+    /// Outputs of a prepared instance, what a master reads after every step, inline; the rest
+    /// through [`Self::get_real_other`].
+    #[inline]
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
-            Access::RealParam { get, .. } => Ok(get(&self.config)),
-            Access::Calculated(get) => Ok(get(self.prepared()?)),
-            Access::Input(InputSlot::FExt) => Ok(self.f_ext),
-            Access::Input(InputSlot::AIn) => Ok(self.a_in),
-            Access::Output(o) => {
-                let o = *o;
-                Ok(self.prepared()?.sim.output(o))
-            }
-            Access::Peak(i) => Ok(self.peaks.values[*i]),
-            _ => Err(unexpected(vr)),
+        if let (Some(Access::Output(o)), Some(p)) = (by_vr(vr).map(|v| &v.access), &self.prepared) {
+            return Ok(p.sim.output(*o));
         }
+        self.get_real_other(vr)
     }
 
     fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
@@ -380,27 +421,29 @@ impl Model for DlstFmu {
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
         self.prepared().map_err(StepError::Error)?;
+        let (f_ext, a_in, start_time) = (self.f_ext, self.a_in, self.start_time);
         let p = self.prepared.as_mut().expect("prepared above");
         let (t0, n) = (p.sim.time(), p.sim.state().len());
         let mut x0 = [0.0; NX];
         x0[..n].copy_from_slice(p.sim.state());
-        p.sim.set_inputs(self.f_ext, self.a_in);
+        p.sim.set_inputs(f_ext, a_in);
         p.sim.advance(h);
-        let y = p.sim.outputs();
-        if let Err(e) = self.check_physical(&y) {
+        let y = p.sim.selected(&p.watched);
+        if let Err(e) = p.check_physical(&y, start_time) {
             // Back to the step's start, the last point with physical values: the outputs are
             // never garbage, and the importer may still terminate (keeping its results), set an
             // earlier FMU state or reset.
-            let p = self.prepared.as_mut().expect("prepared above");
-            p.sim.restore(t0, &x0[..n], self.f_ext, self.a_in);
+            p.sim.restore(t0, &x0[..n], f_ext, a_in);
             return Err(StepError::Discard(format!(
                 "{e}; step discarded, the FMU stays at t = {} s (fmi2LastSuccessfulTime)",
-                self.start_time + t0
+                start_time + t0
             )));
         }
-        let p = self.prepared.as_ref().expect("prepared above");
-        let t = self.start_time + p.sim.time();
-        let warnings = self.peaks.update(&p.params, t, |o| y[o as usize]);
+        let quantities = y[..CHECKS.len()].try_into().expect("one per check");
+        let warnings = self.peaks.update(&p.capacities, start_time + p.sim.time(), quantities);
+        if warnings.is_empty() {
+            return Ok(Vec::new());
+        }
         Ok(warnings.into_iter().map(Message::Warning).collect())
     }
 
@@ -541,7 +584,8 @@ mod tests {
             assert!(t < 100.0, "no divergence");
         };
         assert!(e.contains("exceeds") && e.contains("fmi2LastSuccessfulTime"), "{e}");
-        assert!(m.check_physical(&m.prepared.as_ref().unwrap().sim.outputs()).is_ok());
+        let p = m.prepared.as_ref().unwrap();
+        assert!(p.check_physical(&p.sim.selected(&p.watched), 0.0).is_ok());
     }
 
     #[test]

@@ -400,7 +400,7 @@ impl<M: Model> Instance<M> {
         ty: VarType,
         vrs: &[u32],
         out: &mut [T],
-        get: fn(&mut M, u32) -> Result<T, String>,
+        get: impl Fn(&mut M, u32) -> Result<T, String>,
     ) -> fmi2Status {
         for (&vr, o) in vrs.iter().zip(out) {
             let Some(info) = M::var_info(vr, ty) else {

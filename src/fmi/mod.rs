@@ -51,6 +51,7 @@ pub enum VarType {
 /// it is absent, the default the standard's §2.2.7 table gives for the causality and
 /// variability (e.g. `Exact` for parameters). `None` only where the standard allows no
 /// `initial` at all (inputs, the independent variable).
+#[derive(Clone, Copy, Debug)]
 pub struct VarInfo {
     /// The variable's name, for messages.
     pub name: &'static str,
