@@ -142,8 +142,9 @@ const ZERO: Complex<f64> = Complex::new(0.0, 0.0);
 
 /// Splits `a` at `f_split` (MODEL.md §4 step 4): FFT, keep the bins at or below `f_split` for the
 /// low part and the others for the high part, IFFT both. No padding, no window; the bin at exactly
-/// `f_split` goes to the low part. Both parts come from their own inverse transform, so that
-/// `low + high = a` is a property of the partition (checked by the tests), not a definition.
+/// `f_split` goes to the low part. Both parts come from inverse transforms of their own bins (for
+/// odd lengths the real and imaginary parts of one), so that `low + high = a` is a property of
+/// the partition (checked by the tests), not a definition.
 ///
 /// Memory (`n` samples, even): a copy of the record is transformed in its own buffer, which
 /// becomes one of the parts, and a half spectrum (`n/2 + 1` complex: the record's size) is the
@@ -152,25 +153,41 @@ const ZERO: Complex<f64> = Complex::new(0.0, 0.0);
 /// complex plan of `n/2` points, the record's size again, serves all three, out of place (no
 /// scratch). The peak is thus 4 × the record's size (the two parts, the spectrum, the plan;
 /// 32.5 MiB at 2²⁰ samples) on top of the record the caller keeps; [`Parts::from_record`]
-/// splits the record itself, so that its peak is just that. Odd lengths take complex transforms
-/// of `n` points: a buffer, a plan and a scratch of 16 bytes per sample each, instead of the
-/// plan. Records longer than [`CACHED_PLAN_MAX`] are transformed with a plan made for this call
-/// and dropped after it.
+/// splits the record itself, so that its peak is just that. Odd lengths take two complex
+/// transforms of `n` points instead ([`split_odd`]). Records longer than [`CACHED_PLAN_MAX`] are
+/// transformed with a plan made for this call and dropped after it.
 /// The second part is allocated before the buffers that die with the call, so that those are
 /// freed from the top of the heap rather than leaving a hole under long-lived data.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     split(a.to_vec(), dt, f_split)
 }
 
+/// Bins with a frequency up to this are in the low part: a relative tolerance keeps a bin that
+/// is `f_split` up to round-off there.
+fn edge(f_split: f64) -> f64 {
+    f_split * (1.0 + 1e-12)
+}
+
+/// The forward FFT plan of `len` points: the per-thread cached one up to [`CACHED_PLAN_MAX`].
+fn forward_plan(len: usize) -> Arc<dyn Fft<f64>> {
+    if len <= CACHED_PLAN_MAX {
+        crate::fft::plan(len)
+    } else {
+        FftPlanner::new().plan_fft_forward(len)
+    }
+}
+
 /// [`fft_split`] of an owned record, whose buffer becomes one of the parts.
 fn split(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let n = a.len();
+    if n % 2 == 1 {
+        return split_odd(a, dt, f_split);
+    }
     let mut second = vec![0.0; n];
     let mut dft = RealDft::new(n);
     let mut spectrum = vec![ZERO; n / 2 + 1];
     dft.forward(&mut a, &mut spectrum);
-    // A relative tolerance keeps a bin that is f_split up to round-off in the low part.
-    let edge = f_split * (1.0 + 1e-12);
+    let edge = edge(f_split);
     let n_low = (0..spectrum.len()).take_while(|&k| bin_frequency(k, n, dt) <= edge).count();
     // The part whose bins are fewer is set aside; the other is transformed first, into `a`.
     let aside_is_low = 2 * n_low <= spectrum.len();
@@ -189,11 +206,36 @@ fn split(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     }
 }
 
-/// Real DFTs of one length `n` by one forward complex FFT plan. For even `n` the plan has `n/2`
-/// points and transforms the samples packed in pairs, `z[m] = x[2m] + i·x[2m+1]`; the half
-/// spectrum follows from `Z[k]` and `Z[n/2 − k]` (half the work and the memory of a complex
-/// transform of the record). Odd `n` take a complex transform of `n` points. An inverse is the
-/// forward transform of the conjugate, conjugated, so that the one plan serves both directions.
+/// [`split`] of an odd number of samples, which cannot be packed in pairs: one complex transform
+/// forward and one back for both parts at once. With `X` the spectrum of `a` and `L`, `H` those
+/// of the parts (each `X` on its bins, zero elsewhere, and Hermitian), `L + i·H` is `X` with its
+/// high bins multiplied by `i`, and its inverse transform is `low + i·high`. The inverse is the
+/// forward transform of the conjugate, conjugated.
+fn split_odd(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = a.len();
+    let mut high = vec![0.0; n];
+    let fft = forward_plan(n);
+    let mut scratch = vec![ZERO; fft.get_inplace_scratch_len()];
+    let mut z: Vec<_> = a.iter().map(|&v| Complex::new(v, 0.0)).collect();
+    fft.process_with_scratch(&mut z, &mut scratch);
+    let edge = edge(f_split);
+    for (k, v) in z.iter_mut().enumerate() {
+        // conj(X) on a low bin, conj(i·X) = (−Im X, −Re X) on a high one.
+        *v = if bin_frequency(k, n, dt) <= edge { v.conj() } else { Complex::new(-v.im, -v.re) };
+    }
+    fft.process_with_scratch(&mut z, &mut scratch);
+    let scale = 1.0 / n as f64;
+    for ((l, h), c) in a.iter_mut().zip(&mut high).zip(&z) {
+        (*l, *h) = (c.re * scale, -c.im * scale);
+    }
+    (a, high)
+}
+
+/// Real DFTs of one even length `n` by one forward complex FFT plan of `n/2` points, which
+/// transforms the samples packed in pairs, `z[m] = x[2m] + i·x[2m+1]`; the half spectrum follows
+/// from `Z[k]` and `Z[n/2 − k]` (half the work and the memory of a complex transform of the
+/// record). An inverse is the forward transform of the conjugate, conjugated, so that the one
+/// plan serves both directions.
 struct RealDft {
     n: usize,
     fft: Arc<dyn Fft<f64>>,
@@ -203,20 +245,13 @@ struct RealDft {
 
 impl RealDft {
     fn new(n: usize) -> Self {
-        let len = if n % 2 == 0 { n / 2 } else { n };
-        let fft = if n <= CACHED_PLAN_MAX { crate::fft::plan(len) } else { FftPlanner::new().plan_fft_forward(len) };
-        let scratch_len = if n % 2 == 0 { fft.get_outofplace_scratch_len() } else { fft.get_inplace_scratch_len() };
-        RealDft { n, fft, scratch: vec![ZERO; scratch_len], twiddles: Twiddles::new(n) }
+        assert!(n % 2 == 0, "RealDft of an odd length {n}");
+        let fft = forward_plan(n / 2);
+        RealDft { n, scratch: vec![ZERO; fft.get_outofplace_scratch_len()], fft, twiddles: Twiddles::new(n) }
     }
 
     /// The half spectrum `X[0 ..= n/2]` of `x` (unnormalised) into `spectrum`; `x` is overwritten.
     fn forward(&mut self, x: &mut [f64], spectrum: &mut [Complex<f64>]) {
-        if self.n % 2 == 1 {
-            let mut buf: Vec<_> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
-            self.fft.process_with_scratch(&mut buf, &mut self.scratch);
-            spectrum.copy_from_slice(&buf[..spectrum.len()]);
-            return;
-        }
         let half = self.n / 2;
         self.fft.process_outofplace_with_scratch(as_complex(x), &mut spectrum[..half], &mut self.scratch);
         // With E, O the spectra of the even and odd samples: Z[k] = E[k] + i·O[k] and
@@ -236,14 +271,6 @@ impl RealDft {
     /// `x` (normalised) from its half spectrum `X[0 ..= n/2]`; `spectrum` is overwritten.
     fn inverse(&mut self, spectrum: &mut [Complex<f64>], x: &mut [f64]) {
         let scale = 1.0 / self.n as f64;
-        if self.n % 2 == 1 {
-            // The whole (Hermitian) spectrum, conjugated.
-            let h = spectrum.len();
-            let mut buf: Vec<_> = (0..self.n).map(|k| if k < h { spectrum[k].conj() } else { spectrum[self.n - k] }).collect();
-            self.fft.process_with_scratch(&mut buf, &mut self.scratch);
-            x.iter_mut().zip(&buf).for_each(|(v, c)| *v = c.re * scale);
-            return;
-        }
         let half = self.n / 2;
         // The packed spectrum 2·Z[k] = s + i·d (the inverse of the forward step's relations),
         // and 2·Z[half − k] = conj s + i·conj d; written conjugated.
@@ -336,11 +363,11 @@ mod tests {
         }
     }
 
-    /// The packed real transforms equal a direct DFT, forward and back, for even lengths (with
-    /// `n/2` odd and even, and a non-power of two) and odd ones, incl. the shortest.
+    /// The packed real transforms equal a direct DFT, forward and back (with `n/2` odd and even,
+    /// and a non-power of two, incl. the shortest).
     #[test]
     fn real_dft_is_the_dft() {
-        for n in [2usize, 3, 6, 7, 8, 30, 64, 1000, 1001] {
+        for n in [2usize, 6, 8, 30, 64, 1000] {
             let x: Vec<f64> = (0..n).map(|k| ((k * 7919) % 113) as f64 / 50.0 - 1.0).collect();
             let mut dft = RealDft::new(n);
             let (mut work, mut spectrum) = (x.clone(), vec![ZERO; n / 2 + 1]);
@@ -358,6 +385,36 @@ mod tests {
             dft.inverse(&mut spectrum, &mut back);
             for (b, v) in back.iter().zip(&x) {
                 assert!((b - v).abs() < 1e-14, "n = {n}: {b} vs {v}");
+            }
+        }
+    }
+
+    /// Both paths of the split (packed real transforms for even lengths, one complex transform
+    /// each way for odd ones) equal the definition evaluated directly: a DFT, the bins at or
+    /// below `f_split` for the low part and the rest for the high part, an inverse DFT of each.
+    #[test]
+    fn split_is_the_direct_definition_for_odd_and_even_lengths() {
+        let dt = 0.002;
+        for n in [3usize, 7, 8, 301, 998, 999] {
+            let a: Vec<f64> = (0..n).map(|k| ((k * 7919) % 113) as f64 / 50.0 - 1.0).collect();
+            let w = |jk: usize| Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * (jk % n) as f64 / n as f64);
+            let x: Vec<Complex<f64>> = (0..n).map(|k| a.iter().enumerate().map(|(j, &v)| v * w(j * k)).sum()).collect();
+            let part = |low: bool| -> Vec<f64> {
+                (0..n)
+                    .map(|j| {
+                        let bins = (0..n).filter(|&k| (bin_frequency(k, n, dt) <= 15.0) == low);
+                        bins.map(|k| x[k] * w(j * k).conj()).sum::<Complex<f64>>().re / n as f64
+                    })
+                    .collect()
+            };
+            let (low, high) = fft_split(&a, dt, 15.0);
+            for (got, want) in [(&low, part(true)), (&high, part(false))] {
+                for (g, w) in got.iter().zip(&want) {
+                    assert!((g - w).abs() < 1e-12, "n = {n}: {g} vs {w}");
+                }
+            }
+            for k in 0..n {
+                assert!((low[k] + high[k] - a[k]).abs() < 1e-13, "n = {n}");
             }
         }
     }

@@ -280,20 +280,7 @@ fn design_prints_the_model_md_section_7_numbers() {
     let o = dlst(&["design"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let t = stdout(&o);
-    for (name, want) in [
-        ("lower.omega_h", 96.6),
-        ("lower.omega_b", 438.5),
-        ("lower.omega_c", 400.5),
-        ("lower.Kafb", 0.02553),
-        ("lower.Kvfb", 0.3236),
-        ("lower.Kdfb", 57.41),
-        ("upper.omega_h", 167.3),
-        ("upper.omega_b", 902.0),
-        ("upper.omega_c", 835.3),
-        ("upper.Kafb", 0.08311),
-        ("upper.Kvfb", -0.7852),
-        ("upper.Kdfb", 211.1),
-    ] {
+    for (name, want) in common::MODEL_MD_DESIGN {
         assert_rel(value(&t, name), want, 1e-3, name);
     }
     for name in ["lower.zeta_h", "lower.Kaff", "lower.Kvff", "lower.Kdff", "upper.Kdff", "isolation.T"] {

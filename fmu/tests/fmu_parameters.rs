@@ -86,21 +86,7 @@ fn defaults_equal_the_spec_and_the_model_description() {
 #[test]
 fn calculated_parameters_are_the_design_values() {
     let mut s = Sim::with("design", &[]);
-    let design = [
-        ("lower.omega_h", 96.6),
-        ("lower.omega_b", 438.5),
-        ("lower.omega_c", 400.5),
-        ("lower.Kafb", 0.02553),
-        ("lower.Kvfb", 0.3236),
-        ("lower.Kdfb", 57.41),
-        ("upper.omega_h", 167.3),
-        ("upper.omega_b", 902.0),
-        ("upper.omega_c", 835.3),
-        ("upper.Kafb", 0.08311),
-        ("upper.Kvfb", -0.7852),
-        ("upper.Kdfb", 211.1),
-    ];
-    for (name, want) in design {
+    for (name, want) in common::MODEL_MD_DESIGN {
         let got = s.real(name);
         assert!(rel(got, want) <= 1e-3, "{name} = {got}, MODEL.md §7: {want}");
     }

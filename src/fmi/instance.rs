@@ -202,14 +202,20 @@ impl<M: Model> Instance<M> {
     }
 
     /// The `logCalls` line for an accepted call.
+    #[inline]
     pub fn trace(&self, func: Func) {
         if self.logging.calls {
-            self.log(
-                fmi2OK,
-                Category::Calls,
-                &format!("{func} in state {}", self.phase.state),
-            );
+            self.trace_call(func);
         }
+    }
+
+    #[cold]
+    fn trace_call(&self, func: Func) {
+        self.log(
+            fmi2OK,
+            Category::Calls,
+            &format!("{func} in state {}", self.phase.state),
+        );
     }
 
     /// A caught panic: the model may be half-updated, so the instance goes to `Error`.
@@ -224,7 +230,16 @@ impl<M: Model> Instance<M> {
     }
 
     /// Log the model's messages; `fmi2Warning` if one of them is a warning.
+    #[inline]
     fn log_messages(&self, func: Func, messages: &[Message]) -> fmi2Status {
+        if messages.is_empty() {
+            return fmi2OK;
+        }
+        self.log_each(func, messages)
+    }
+
+    #[cold]
+    fn log_each(&self, func: Func, messages: &[Message]) -> fmi2Status {
         let mut status = fmi2OK;
         for m in messages {
             match m {

@@ -10,6 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
+include!("model_md.rs");
+
 /// The ground-motion folder, or `None` (after printing the skip notice) if it is missing.
 ///
 /// # Panics

@@ -17,6 +17,8 @@ use std::ffi::CString;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+include!("../../../tests/common/model_md.rs");
+
 /// Communication step of the tests (the FMU's default experiment step).
 pub const H: f64 = 1e-3;
 
