@@ -72,8 +72,7 @@ pub struct Prepared {
     /// Largest real part of the coupled closed-loop eigenvalues (1/s).
     pub max_real_part: f64,
     pub sim: Simulation,
-    /// The outputs read after every step: the quantities of the capacity checks ([`CHECKS`]),
-    /// then the ones the watchdog bounds ([`WATCHED`]).
+    /// The outputs read after every step ([`WATCH_LIST`]).
     watched: Selection<N_WATCHED>,
     /// The watchdog's bounds on [`WATCHED`]: `WATCHDOG_FACTOR ×` the bound.
     limits: [f64; WATCHED.len()],
@@ -92,7 +91,8 @@ impl Prepared {
             let i = state.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(format!("state {i} of the closed loop became non-finite"));
         }
-        for ((&(_, name, _, bound_name), &limit), &v) in WATCHED.iter().zip(&self.limits).zip(&y[CHECKS.len()..]) {
+        for ((&(_, name, _, bound_name), &limit), &slot) in WATCHED.iter().zip(&self.limits).zip(&WATCH_LIST.2) {
+            let v = y[slot];
             if v.abs() > limit {
                 return Err(format!(
                     "{name} = {v:.4e} exceeds {WATCHDOG_FACTOR} × {bound_name} at t = {:.6} s: the closed loop is \
@@ -142,10 +142,7 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
         .map_err(|e| e.to_string())?
         .iter()
         .fold(f64::NEG_INFINITY, |m, e| m.max(e.re));
-    let watched = sim.selection(std::array::from_fn(|i| match CHECKS.get(i) {
-        Some(check) => check.quantity,
-        None => WATCHED[i - CHECKS.len()].0,
-    }));
+    let watched = sim.selection(std::array::from_fn(|i| WATCH_LIST.0[i]));
     let limits = WATCHED.map(|(.., bound, _)| WATCHDOG_FACTOR * bound(&c.params));
     let capacities = capacities(&c.params);
     Ok(Prepared { params: c.params.clone(), design, duration, sample_step, max_real_part, sim, watched, limits, capacities })
@@ -164,8 +161,33 @@ const WATCHED: [Watched; 4] = [
     (Output::UpperPl, "upper.PL", |p| p.upper.Ps, "upper.Ps"),
 ];
 
-/// Outputs read after every step ([`Prepared::watched`]).
-const N_WATCHED: usize = CHECKS.len() + WATCHED.len();
+/// The outputs read after every step ([`Prepared::watched`]), each once: the quantities of the
+/// capacity checks in the order of [`CHECKS`] (slot `i` is check `i`'s), then those of
+/// [`WATCHED`] that are not among them; how many; and the slot of each of [`WATCHED`].
+const WATCH_LIST: ([Output; CHECKS.len() + WATCHED.len()], usize, [usize; WATCHED.len()]) = {
+    let mut outputs = [Output::LowerU; CHECKS.len() + WATCHED.len()];
+    let mut n = 0;
+    while n < CHECKS.len() {
+        outputs[n] = CHECKS[n].quantity;
+        n += 1;
+    }
+    let mut slots = [0; WATCHED.len()];
+    let mut w = 0;
+    while w < WATCHED.len() {
+        let mut i = 0;
+        while i < n && outputs[i] as usize != WATCHED[w].0 as usize {
+            i += 1;
+        }
+        if i == n {
+            outputs[n] = WATCHED[w].0;
+            n += 1;
+        }
+        slots[w] = i;
+        w += 1;
+    }
+    (outputs, n, slots)
+};
+const N_WATCHED: usize = WATCH_LIST.1;
 
 /// The FMU model.
 #[derive(Clone, Debug)]
@@ -586,6 +608,21 @@ mod tests {
         assert!(e.contains("exceeds") && e.contains("fmi2LastSuccessfulTime"), "{e}");
         let p = m.prepared.as_ref().unwrap();
         assert!(p.check_physical(&p.sim.selected(&p.watched), 0.0).is_ok());
+    }
+
+    /// Every watched output is read once: the checks' quantities in their slots, the watchdog's
+    /// outputs where they are (two of them are checks' quantities too).
+    #[test]
+    fn the_watch_list_holds_each_output_once() {
+        let (outputs, n, slots) = WATCH_LIST;
+        for (i, c) in CHECKS.iter().enumerate() {
+            assert_eq!(outputs[i], c.quantity);
+        }
+        for (w, &slot) in WATCHED.iter().zip(&slots) {
+            assert_eq!(outputs[slot], w.0);
+        }
+        let distinct: std::collections::HashSet<_> = outputs[..n].iter().map(|&o| o as usize).collect();
+        assert_eq!((distinct.len(), n), (10, 10));
     }
 
     #[test]
