@@ -208,13 +208,13 @@ impl DlstFmu {
     #[inline]
     fn prepared(&mut self) -> Result<&mut Prepared, String> {
         if self.prepared.is_none() {
-            self.prepare()?;
+            self.prepare_now()?;
         }
         Ok(self.prepared.as_mut().expect("just prepared"))
     }
 
     #[cold]
-    fn prepare(&mut self) -> Result<(), String> {
+    fn prepare_now(&mut self) -> Result<(), String> {
         let mut p = prepare(&self.config, self.resources.as_deref())?;
         p.sim.set_inputs(self.f_ext, self.a_in);
         self.prepared = Some(p);
@@ -233,6 +233,7 @@ impl DlstFmu {
         Ok(())
     }
 
+    /// Every real variable but the outputs ([`Model::get_real`] reads those inline).
     #[inline(never)]
     fn get_real_other(&mut self, vr: u32) -> Result<f64, String> {
         match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
@@ -240,10 +241,6 @@ impl DlstFmu {
             Access::Calculated(get) => Ok(get(self.prepared()?)),
             Access::Input(InputSlot::FExt) => Ok(self.f_ext),
             Access::Input(InputSlot::AIn) => Ok(self.a_in),
-            Access::Output(o) => {
-                let o = *o;
-                Ok(self.prepared()?.sim.output(o))
-            }
             Access::Peak(i) => Ok(self.peaks.values[*i]),
             _ => Err(unexpected(vr)),
         }
@@ -335,14 +332,14 @@ impl Model for DlstFmu {
         infos().get(i).filter(|(t, _)| *t == ty).map(|&(_, info)| info)
     }
 
-    /// Outputs of a prepared instance, what a master reads after every step, inline; the rest
-    /// through [`Self::get_real_other`].
+    /// Outputs, what a master reads after every step, inline; the rest through
+    /// [`Self::get_real_other`].
     #[inline]
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        if let (Some(Access::Output(o)), Some(p)) = (by_vr(vr).map(|v| &v.access), &self.prepared) {
-            return Ok(p.sim.output(*o));
+        match by_vr(vr).map(|v| &v.access) {
+            Some(&Access::Output(o)) => Ok(self.prepared()?.sim.output(o)),
+            _ => self.get_real_other(vr),
         }
-        self.get_real_other(vr)
     }
 
     fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
