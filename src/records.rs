@@ -88,6 +88,9 @@ impl std::error::Error for RecordError {}
 /// [`parse_columns`]). `dt` is needed for one-column files; for two-column files it must be
 /// `None` or agree with the file's spacing; for AT2 files it is ignored (the header is
 /// authoritative).
+///
+/// The file is read 64 KiB at a time and parsed line by line as it comes, so that only
+/// the samples are ever held (8 MiB for 2²⁰ samples, where the text of the file is twice that).
 pub fn read_record(path: &Path, dt: Option<f64>) -> Result<Record, RecordError> {
     let name = path.display().to_string();
     let err = |message: String| RecordError::new(&name, None, message);
@@ -101,102 +104,50 @@ pub fn read_record(path: &Path, dt: Option<f64>) -> Result<Record, RecordError> 
             meta.len()
         )));
     }
-    // Sized from the length checked above, so that reading does not grow the buffer by doubling
-    // (to up to twice the file size, the largest transient of reading a long record).
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| err(format!("cannot read the file: {e}")))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(err(format!(
-            "file is more than the limit of {MAX_FILE_BYTES} bytes"
-        )));
+    let cannot = |e: std::io::Error| err(format!("cannot read the file: {e}"));
+    // The read is capped too: a device or a growing file can report a wrong size.
+    let mut file = std::fs::File::open(path).map_err(cannot)?.take(MAX_FILE_BYTES + 1);
+    let mut parser = Parser::new(&name, dt, meta.len() as usize);
+    let (mut chunk, mut pending) = (vec![0u8; CHUNK], Vec::new());
+    let mut total = 0u64;
+    loop {
+        let got = match file.read(&mut chunk) {
+            Ok(got) => got,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(cannot(e)),
+        };
+        total += got as u64;
+        if total > MAX_FILE_BYTES {
+            return Err(err(format!("file is more than the limit of {MAX_FILE_BYTES} bytes")));
+        }
+        if got == 0 {
+            return parser.finish(&pending);
+        }
+        pending.extend_from_slice(&chunk[..got]);
+        // Only a chunk with a line end completes a line (and a long line is scanned once).
+        if chunk[..got].contains(&b'\n') {
+            let used = parser.feed(&pending)?;
+            pending.drain(..used);
+        }
     }
-    parse_record(&bytes, &name, dt)
 }
 
-/// Parses the content of a record file named `name`, as [`read_record`] does once it has read
-/// the file: `name` appears in errors, and its extension takes part in choosing the format.
+/// Bytes read from a record file at a time.
+const CHUNK: usize = 1 << 16;
+
+/// Parses the content of a record file named `name`, as [`read_record`] does as it reads the
+/// file: `name` appears in errors, and its extension takes part in choosing the format.
 /// Separate from the file reading so that the whole parser can be tested (and fuzzed) in memory.
 pub fn parse_record(bytes: &[u8], name: &str, dt: Option<f64>) -> Result<Record, RecordError> {
-    // Header lines may hold Latin-1 station names; a replacement character there is harmless,
-    // and in the data it shows up as a quoted non-numeric token.
-    // `from_utf8` first: its ASCII fast path is ~10× quicker than the lossy decoder's, and
-    // records are ASCII (or are decoded lossily below).
-    let text = match std::str::from_utf8(bytes) {
-        Ok(text) => std::borrow::Cow::Borrowed(text),
-        Err(_) => String::from_utf8_lossy(bytes),
-    };
-    let is_at2_ext = Path::new(name)
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("at2"));
-    if is_at2_ext || text.lines().nth(3).is_some_and(looks_like_at2_header) {
-        parse_at2(&text, name)
-    } else {
-        parse_columns(&text, name, dt)
-    }
+    let mut parser = Parser::new(name, dt, bytes.len());
+    let used = parser.feed(bytes)?;
+    parser.finish(&bytes[used..])
 }
 
 /// Parses the text of a PEER `.AT2` file: 4 header lines (line 4: `NPTS=…, DT=… SEC…`), then
 /// exactly NPTS values in g, returned in m/s² (× [`G`]).
 pub fn parse_at2(text: &str, name: &str) -> Result<Record, RecordError> {
-    let text = strip_bom(text);
-    if text.trim().is_empty() {
-        return Err(RecordError::new(name, None, "file is empty"));
-    }
-    let Some(header) = text.lines().nth(3) else {
-        let n = text.lines().count();
-        return Err(RecordError::new(
-            name,
-            None,
-            format!(
-                "missing AT2 header: the NPTS/DT header is line 4, but the file has only {n} lines"
-            ),
-        ));
-    };
-    let (npts, dt) = parse_at2_header(header).map_err(|m| RecordError::new(name, Some(4), m))?;
-
-    // Each value takes at least 2 bytes, so a lying NPTS cannot make us reserve much more than the file.
-    let mut accel = Vec::with_capacity(npts.min(text.len() / 2));
-    let mut count = 0usize;
-    let mut first_extra_line = None;
-    for (i, line) in text.lines().enumerate().skip(4) {
-        for token in line.split_ascii_whitespace() {
-            let in_g = parse_fortran(token).ok_or_else(|| {
-                RecordError::new(name, Some(i + 1), format!("non-numeric value \"{token}\""))
-            })?;
-            // Checked in m/s²: a value finite in g overflows above f64::MAX / G (found by fuzzing).
-            let value = in_g * G;
-            if !value.is_finite() {
-                return Err(RecordError::new(
-                    name,
-                    Some(i + 1),
-                    format!("non-finite value \"{token}\""),
-                ));
-            }
-            // Keep counting past NPTS (without storing) so the error can give the real count.
-            if count < npts {
-                accel.push(value);
-            } else if first_extra_line.is_none() {
-                first_extra_line = Some(i + 1);
-            }
-            count += 1;
-        }
-    }
-    if count != npts {
-        return Err(RecordError::new(
-            name,
-            first_extra_line,
-            format!(
-                "count mismatch: the header says NPTS = {npts} but the file has {count} values"
-            ),
-        ));
-    }
-    Ok(Record {
-        dt,
-        accel,
-        name: name.to_string(),
-    })
+    Parser::of(name, Format::At2(At2::new(text.len()))).parse(text)
 }
 
 /// Parses column text: two columns (time s, acceleration m/s²) or one column (acceleration m/s²,
@@ -205,98 +156,352 @@ pub fn parse_at2(text: &str, name: &str) -> Result<Record, RecordError> {
 /// are skipped. Two-column times must increase strictly and uniformly (each step within 1e-6
 /// relative of the mean step, which becomes `dt`); the first time is taken as the record start.
 pub fn parse_columns(text: &str, name: &str, dt: Option<f64>) -> Result<Record, RecordError> {
-    let err = |line: Option<usize>, message: String| RecordError::new(name, line, message);
-    if let Some(d) = dt {
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(err(
-                None,
-                format!("the given dt = {d} is not a positive finite time step"),
-            ));
-        }
+    let columns = Columns::new(dt).map_err(|m| RecordError::new(name, None, m))?;
+    Parser::of(name, Format::Columns(columns)).parse(text)
+}
+
+/// A line without its line end, as [`str::lines`] gives it: `\n`, or `\r\n`.
+fn line_text(line: &str) -> &str {
+    match line.strip_suffix('\n') {
+        Some(line) => line.strip_suffix('\r').unwrap_or(line),
+        None => line,
     }
-    let text = strip_bom(text);
-    if text.trim().is_empty() {
-        return Err(err(None, "file is empty".into()));
+}
+
+/// A problem found by a format's parser: the 1-based line it is on, if one, and what it is.
+type Failure = (Option<usize>, String);
+
+/// Either format, or not known until line 4 has been seen (its first lines are kept meanwhile).
+enum Format {
+    Undecided { at2_by_name: bool, dt: Option<f64>, size: usize, first: Vec<String> },
+    At2(At2),
+    Columns(Columns),
+}
+
+/// The line-by-line parse of a record file, whichever the format: the lines are decoded (UTF-8,
+/// lossily for a Latin-1 station name), split as [`str::lines`] splits them and handed to the
+/// format's parser. An error in lines that are all blank so far (an AT2 header on a blank line
+/// 4) is held back: if nothing but blank lines follows, the file is empty, and said so.
+struct Parser<'a> {
+    name: &'a str,
+    format: Format,
+    /// Lines seen.
+    lines: usize,
+    /// Every line so far is blank.
+    blank: bool,
+    held: Option<Failure>,
+}
+
+impl<'a> Parser<'a> {
+    fn new(name: &'a str, dt: Option<f64>, size: usize) -> Self {
+        let at2_by_name = Path::new(name).extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+        Parser::of(name, Format::Undecided { at2_by_name, dt, size, first: Vec::new() })
     }
 
-    // (line number of the first data line, column count)
-    let mut layout: Option<(usize, usize)> = None;
-    let mut header_allowed = true;
-    let mut times = Vec::new();
-    let mut time_lines: Vec<u32> = Vec::new(); // for error messages; a file this size has < 2³² lines
-    let mut accel = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let lineno = i + 1;
+    fn of(name: &'a str, format: Format) -> Self {
+        Parser { name, format, lines: 0, blank: true, held: None }
+    }
+
+    fn error(&self, (line, message): Failure) -> RecordError {
+        RecordError::new(self.name, line, message)
+    }
+
+    /// [`Self::feed`] and [`Self::finish`] of a whole text.
+    fn parse(mut self, text: &str) -> Result<Record, RecordError> {
+        let used = self.feed(text.as_bytes())?;
+        self.finish(&text.as_bytes()[used..])
+    }
+
+    /// Parses the complete lines of `bytes` (up to the last `\n`); returns how many bytes they take.
+    fn feed(&mut self, bytes: &[u8]) -> Result<usize, RecordError> {
+        let Some(end) = bytes.iter().rposition(|&b| b == b'\n') else { return Ok(0) };
+        let block = &bytes[..=end];
+        // `from_utf8` first: its ASCII fast path is ~10× quicker than the lossy decoder's, and a
+        // `str` is split at line ends by `memchr`. Lossily line by line otherwise (a Latin-1
+        // station name in a header): the same text, since no UTF-8 sequence holds a `\n`.
+        match std::str::from_utf8(block) {
+            Ok(text) => text.split_inclusive('\n').try_for_each(|line| self.line(line)),
+            Err(_) => block.split_inclusive(|&b| b == b'\n').try_for_each(|line| self.line(&String::from_utf8_lossy(line))),
+        }?;
+        Ok(end + 1)
+    }
+
+    /// Parses the last line (`rest`, without a line end; none if empty) and makes the record.
+    fn finish(mut self, rest: &[u8]) -> Result<Record, RecordError> {
+        if !rest.is_empty() {
+            self.line(&String::from_utf8_lossy(rest))?;
+        }
+        if matches!(self.format, Format::Undecided { .. }) {
+            self.decide()?;
+        }
+        if self.blank {
+            return Err(self.error((None, "file is empty".into())));
+        }
+        if let Some(failure) = self.held.take() {
+            return Err(self.error(failure));
+        }
+        let lines = self.lines;
+        let (dt, accel) = match self.format {
+            Format::At2(p) => p.finish(lines),
+            Format::Columns(p) => p.finish(),
+            Format::Undecided { .. } => unreachable!("decided above"),
+        }
+        .map_err(|failure| RecordError::new(self.name, failure.0, failure.1))?;
+        Ok(Record { dt, accel, name: self.name.to_string() })
+    }
+
+    /// Parses one line (its line end, if any, still on it).
+    fn line(&mut self, text: &str) -> Result<(), RecordError> {
+        let text = line_text(text);
+        self.lines += 1;
+        // A byte-order mark (spreadsheet exports) would make the first value non-numeric.
+        let text = if self.lines == 1 { text.strip_prefix('\u{feff}').unwrap_or(text) } else { text };
+        if self.blank {
+            self.blank = text.trim().is_empty();
+        }
+        if let Some(failure) = &self.held {
+            return match self.blank {
+                true => Ok(()),
+                false => Err(self.error(failure.clone())),
+            };
+        }
+        let lineno = self.lines;
+        let result = match &mut self.format {
+            Format::Undecided { first, .. } => {
+                first.push(text.to_string());
+                if first.len() == 4 {
+                    return self.decide();
+                }
+                Ok(())
+            }
+            Format::At2(p) => p.line(lineno, text),
+            Format::Columns(p) => p.line(lineno, text),
+        };
+        self.fail(result)
+    }
+
+    /// Chooses the format from the name and line 4, and parses the lines kept until then.
+    fn decide(&mut self) -> Result<(), RecordError> {
+        let Format::Undecided { at2_by_name, dt, size, first } = &mut self.format else { return Ok(()) };
+        let first = std::mem::take(first);
+        let at2 = *at2_by_name || first.get(3).is_some_and(|l| looks_like_at2_header(l));
+        self.format = match at2 {
+            true => Format::At2(At2::new(*size)),
+            false => Format::Columns(Columns::new(*dt).map_err(|m| self.error((None, m)))?),
+        };
+        for (i, text) in first.iter().enumerate() {
+            let result = match &mut self.format {
+                Format::At2(p) => p.line(i + 1, text),
+                Format::Columns(p) => p.line(i + 1, text),
+                Format::Undecided { .. } => unreachable!("decided above"),
+            };
+            self.fail(result)?;
+        }
+        Ok(())
+    }
+
+    /// The error of `result`, or held back while the file is blank.
+    fn fail(&mut self, result: Result<(), Failure>) -> Result<(), RecordError> {
+        match result {
+            Err(failure) if self.blank => {
+                self.held = Some(failure);
+                Ok(())
+            }
+            Err(failure) => Err(self.error(failure)),
+            Ok(()) => Ok(()),
+        }
+    }
+}
+
+/// The AT2 parser's state.
+struct At2 {
+    /// Bytes of the file: NPTS is trusted for the allocation only up to what the file can hold.
+    size: usize,
+    /// `(NPTS, DT)` from line 4.
+    header: Option<(usize, f64)>,
+    accel: Vec<f64>,
+    count: usize,
+    first_extra_line: Option<usize>,
+}
+
+impl At2 {
+    fn new(size: usize) -> Self {
+        At2 { size, header: None, accel: Vec::new(), count: 0, first_extra_line: None }
+    }
+
+    fn line(&mut self, lineno: usize, line: &str) -> Result<(), Failure> {
+        if lineno == 4 {
+            let (npts, dt) = parse_at2_header(line).map_err(|m| (Some(4), m))?;
+            // Each value takes at least 2 bytes, so a lying NPTS cannot make us reserve much
+            // more than the file.
+            self.accel.reserve_exact(npts.min(self.size / 2));
+            self.header = Some((npts, dt));
+        }
+        let Some((npts, _)) = self.header.filter(|_| lineno > 4) else { return Ok(()) };
+        for token in line.split_ascii_whitespace() {
+            let in_g = parse_fortran(token).ok_or_else(|| (Some(lineno), format!("non-numeric value \"{token}\"")))?;
+            // Checked in m/s²: a value finite in g overflows above f64::MAX / G (found by fuzzing).
+            let value = in_g * G;
+            if !value.is_finite() {
+                return Err((Some(lineno), format!("non-finite value \"{token}\"")));
+            }
+            // Keep counting past NPTS (without storing) so the error can give the real count.
+            if self.count < npts {
+                self.accel.push(value);
+            } else if self.first_extra_line.is_none() {
+                self.first_extra_line = Some(lineno);
+            }
+            self.count += 1;
+        }
+        Ok(())
+    }
+
+    /// `(dt, samples)` after the last of `lines` lines.
+    fn finish(self, lines: usize) -> Result<(f64, Vec<f64>), Failure> {
+        let Some((npts, dt)) = self.header else {
+            return Err((
+                None,
+                format!("missing AT2 header: the NPTS/DT header is line 4, but the file has only {lines} lines"),
+            ));
+        };
+        if self.count != npts {
+            return Err((
+                self.first_extra_line,
+                format!("count mismatch: the header says NPTS = {npts} but the file has {} values", self.count),
+            ));
+        }
+        Ok((dt, self.accel))
+    }
+}
+
+/// The column parser's state.
+struct Columns {
+    dt: Option<f64>,
+    /// (line number of the first data line, column count)
+    layout: Option<(usize, usize)>,
+    header_allowed: bool,
+    times: Steps,
+    accel: Vec<f64>,
+}
+
+impl Columns {
+    fn new(dt: Option<f64>) -> Result<Self, String> {
+        if let Some(d) = dt.filter(|d| !(*d > 0.0 && d.is_finite())) {
+            return Err(format!("the given dt = {d} is not a positive finite time step"));
+        }
+        Ok(Columns { dt, layout: None, header_allowed: true, times: Steps::default(), accel: Vec::new() })
+    }
+
+    fn line(&mut self, lineno: usize, line: &str) -> Result<(), Failure> {
+        let err = |message: String| Err((Some(lineno), message));
         let trimmed = line.trim();
         if trimmed.is_empty() || trimmed.starts_with('#') || trimmed.starts_with('%') {
-            continue;
+            return Ok(());
         }
         let (values, n) = match numbers(trimmed) {
             Ok(numbers) => numbers,
             // The one optional header line, e.g. "time,accel".
-            Err((_, NON_NUMERIC)) if header_allowed => {
-                header_allowed = false;
-                continue;
+            Err((_, NON_NUMERIC)) if self.header_allowed => {
+                self.header_allowed = false;
+                return Ok(());
             }
-            Err((token, what)) => {
-                return Err(err(Some(lineno), format!("{what} value \"{token}\"")));
-            }
+            Err((token, what)) => return err(format!("{what} value \"{token}\"")),
         };
-        header_allowed = false;
-        let (first_line, ncols) = *layout.get_or_insert((lineno, n));
+        self.header_allowed = false;
+        let (first_line, ncols) = *self.layout.get_or_insert((lineno, n));
         if n != ncols {
-            return Err(err(
-                Some(lineno),
-                format!(
-                    "mixed column counts: this line has {n} columns, line {first_line} has {ncols}"
-                ),
-            ));
+            return err(format!("mixed column counts: this line has {n} columns, line {first_line} has {ncols}"));
         }
         if !(1..=2).contains(&ncols) {
-            return Err(err(
-                Some(lineno),
-                format!("expected 1 or 2 columns, found {ncols}"),
-            ));
+            return err(format!("expected 1 or 2 columns, found {ncols}"));
         }
-        if accel.len() >= MAX_SAMPLES {
-            return Err(err(
-                Some(lineno),
-                format!("too many samples: more than the limit of {MAX_SAMPLES}"),
-            ));
+        if self.accel.len() >= MAX_SAMPLES {
+            return err(format!("too many samples: more than the limit of {MAX_SAMPLES}"));
         }
         if ncols == 2 {
-            let t = values[0];
-            if let Some(&prev) = times.last() {
-                if t <= prev {
-                    let what = if t == prev { "duplicate" } else { "decreasing" };
-                    return Err(err(
-                        Some(lineno),
-                        format!("{what} time: {t} s follows {prev} s; time must increase strictly"),
-                    ));
-                }
-            }
-            times.push(t);
-            time_lines.push(lineno as u32);
+            self.times.push(values[0], lineno).map_err(|m| (Some(lineno), m))?;
         }
-        accel.push(values[ncols - 1]);
+        self.accel.push(values[ncols - 1]);
+        Ok(())
     }
 
-    if accel.len() < 2 {
-        return Err(err(
-            None,
-            format!("fewer than 2 samples (found {})", accel.len()),
-        ));
+    fn finish(self) -> Result<(f64, Vec<f64>), Failure> {
+        if self.accel.len() < 2 {
+            return Err((None, format!("fewer than 2 samples (found {})", self.accel.len())));
+        }
+        let dt = match self.times.count {
+            0 => self.dt.ok_or_else(|| (None, "one-column file needs a time step: give dt".to_string()))?,
+            _ => self.times.uniform_step(self.dt)?,
+        };
+        Ok((dt, self.accel))
     }
-    let dt = if times.is_empty() {
-        dt.ok_or_else(|| err(None, "one-column file needs a time step: give dt".into()))?
-    } else {
-        uniform_step(&times, dt).map_err(|(k, m)| err(k.map(|k| time_lines[k] as usize), m))?
-    };
-    Ok(Record {
-        dt,
-        accel,
-        name: name.to_string(),
-    })
+}
+
+/// A column of strictly increasing times, taken in one at a time: what checking that it is
+/// uniform needs (the first and last time, and the shortest and longest step with their lines),
+/// not the times themselves.
+#[derive(Default)]
+struct Steps {
+    count: usize,
+    first: f64,
+    last: f64,
+    /// `(step, line of the time ending it)`, the last of equal ones.
+    shortest: (f64, usize),
+    longest: (f64, usize),
+}
+
+impl Steps {
+    fn push(&mut self, t: f64, line: usize) -> Result<(), String> {
+        if self.count > 0 {
+            let prev = self.last;
+            if t <= prev {
+                let what = if t == prev { "duplicate" } else { "decreasing" };
+                return Err(format!("{what} time: {t} s follows {prev} s; time must increase strictly"));
+            }
+            let step = t - prev;
+            if self.count == 1 || step <= self.shortest.0 {
+                self.shortest = (step, line);
+            }
+            if self.count == 1 || step >= self.longest.0 {
+                self.longest = (step, line);
+            }
+        } else {
+            self.first = t;
+        }
+        self.last = t;
+        self.count += 1;
+        Ok(())
+    }
+
+    /// The mean step (of at least 2 times), checked to be uniform (1e-6 relative) and to agree
+    /// with a given `dt`. On a bad spacing the error names the line of the time ending the step
+    /// farthest from the mean (the shortest or the longest; a single gap is reported where it is).
+    fn uniform_step(&self, given: Option<f64>) -> Result<f64, Failure> {
+        const TOL: f64 = 1e-6;
+        let mean = (self.last - self.first) / (self.count - 1) as f64;
+        // Finite times can span more than f64::MAX (-1e308 … 1e308); every check below would pass
+        // on the NaN deviations and the step would be infinite.
+        if !mean.is_finite() {
+            return Err((None, format!("time span {} s to {} s is out of range", self.first, self.last)));
+        }
+        let deviation = |(step, _): (f64, usize)| (step - mean).abs();
+        let (short, long) = (deviation(self.shortest), deviation(self.longest));
+        let worst = match short.total_cmp(&long) {
+            std::cmp::Ordering::Greater => self.shortest,
+            std::cmp::Ordering::Less => self.longest,
+            std::cmp::Ordering::Equal => std::cmp::max_by_key(self.shortest, self.longest, |s| s.1),
+        };
+        if deviation(worst) > TOL * mean {
+            return Err((
+                Some(worst.1),
+                format!("non-uniform time spacing: step {} s differs from the mean step {mean} s", worst.0),
+            ));
+        }
+        if let Some(d) = given.filter(|d| (d - mean).abs() > TOL * mean) {
+            return Err((None, format!("the given dt = {d} s disagrees with the file's time step {mean} s")));
+        }
+        Ok(mean)
+    }
 }
 
 const NON_NUMERIC: &str = "non-numeric";
@@ -318,44 +523,6 @@ fn numbers(line: &str) -> Result<([f64; 2], usize), (&str, &'static str)> {
         n += 1;
     }
     Ok((values, n))
-}
-
-/// Mean step of strictly increasing times (at least 2), checked to be uniform (1e-6 relative)
-/// and to agree with a given `dt`. On a bad spacing the error carries the index of the sample
-/// ending the step farthest from the mean (a single gap is reported where it is).
-fn uniform_step(times: &[f64], given: Option<f64>) -> Result<f64, (Option<usize>, String)> {
-    const TOL: f64 = 1e-6;
-    let n = times.len();
-    let mean = (times[n - 1] - times[0]) / (n - 1) as f64;
-    // Finite times can span more than f64::MAX (-1e308 … 1e308); every check below would pass
-    // on the NaN deviations and the step would be infinite.
-    if !mean.is_finite() {
-        let (first, last) = (times[0], times[n - 1]);
-        return Err((
-            None,
-            format!("time span {first} s to {last} s is out of range"),
-        ));
-    }
-    let deviation = |k: usize| (times[k] - times[k - 1] - mean).abs();
-    let worst = (1..n)
-        .max_by(|&i, &j| deviation(i).total_cmp(&deviation(j)))
-        .unwrap_or(1);
-    if deviation(worst) > TOL * mean {
-        let step = times[worst] - times[worst - 1];
-        return Err((
-            Some(worst),
-            format!("non-uniform time spacing: step {step} s differs from the mean step {mean} s"),
-        ));
-    }
-    if let Some(d) = given {
-        if (d - mean).abs() > TOL * mean {
-            return Err((
-                None,
-                format!("the given dt = {d} s disagrees with the file's time step {mean} s"),
-            ));
-        }
-    }
-    Ok(mean)
 }
 
 /// True if the line has both an `NPTS =` and a `DT =` key, i.e. it is meant as an AT2 header
@@ -433,12 +600,6 @@ fn parse_fortran(token: &str) -> Option<f64> {
         return None;
     }
     format!("{}E{}", &t[..i], &t[i..]).parse().ok()
-}
-
-/// Drops a UTF-8 byte-order mark (spreadsheet exports), which would otherwise turn the first
-/// value into a non-numeric token.
-fn strip_bom(text: &str) -> &str {
-    text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
 #[cfg(test)]

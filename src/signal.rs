@@ -66,7 +66,7 @@ impl Reference {
     /// Builds the reference of MODEL.md §4 from a record: scale → compress → split.
     pub fn from_record(record: &Record, p: &SignalParams) -> Result<Self, SignalError> {
         let (dt, a) = table_samples(record.clone(), p)?;
-        let (low, high) = split(a.clone(), dt, p.f_split);
+        let (low, high) = fft_split(&a, dt, p.f_split);
         Ok(Reference { dt, a, low, high })
     }
 
@@ -76,27 +76,62 @@ impl Reference {
     }
 }
 
-/// The two parts of a [`Reference`] without the scaled record: all that a simulation reads.
+/// The reference as an FMU instance keeps it: the scaled record `a` and its high part in
+/// single precision, 12 bytes per sample instead of the 16 of two `f64` parts (12 MiB at 2²⁰
+/// samples); the low part is `a − high`, so that the two still add up to `a` to round-off.
+/// The high part carries the record's rounding to `f32` (2⁻²⁴ ≈ 6·10⁻⁸ of its own size, below
+/// the 7 digits of a PEER record), and the low part the same absolute error; the split itself
+/// is computed in `f64` ([`low_part`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parts {
-    pub dt: f64,
-    pub low: Vec<f64>,
-    pub high: Vec<f64>,
+    dt: f64,
+    a: Vec<f64>,
+    /// `high / unit` (within a few units: `unit` is a power of two near the record's peak, so
+    /// that neither a huge nor a tiny record leaves the range of `f32`).
+    high: Vec<f32>,
+    unit: f64,
 }
 
 impl Parts {
-    /// The parts of [`Reference::from_record`] (the same numbers), consuming the record: its
-    /// samples are scaled and transformed in their own buffer, which becomes one of the parts,
-    /// so that the record is never copied (see the memory notes of [`fft_split`]).
+    /// The parts of [`Reference::from_record`] (the same split, the high part rounded as the
+    /// type says), consuming the record: its samples become `a`, the high part is written
+    /// phase by phase as the split computes it, and nothing of the record's size is allocated
+    /// besides (see [`low_part`]).
     pub fn from_record(record: Record, p: &SignalParams) -> Result<Self, SignalError> {
         let (dt, a) = table_samples(record, p)?;
-        let (low, high) = split(a, dt, p.f_split);
-        Ok(Parts { dt, low, high })
+        let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        // The power of two at or below the peak (exact to divide by); 1 for a subnormal peak.
+        let unit = if peak.is_normal() { f64::from_bits(peak.to_bits() & 0x7ff0_0000_0000_0000) } else { 1.0 };
+        let mut high = vec![0.0f32; a.len()];
+        low_part(&a, dt, p.f_split, |i, low| high[i] = ((a[i] - low) / unit) as f32);
+        Ok(Parts { dt, a, high, unit })
+    }
+
+    /// Sample step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.a.len()
+    }
+
+    /// Whether there are no samples (never, for parts made by [`Self::from_record`]).
+    pub fn is_empty(&self) -> bool {
+        self.a.is_empty()
     }
 
     /// Table-time duration `N·dt` (s).
     pub fn duration(&self) -> f64 {
-        self.low.len() as f64 * self.dt
+        self.a.len() as f64 * self.dt
+    }
+
+    /// `(low, high)` of sample `k`, `None` past the end.
+    #[inline]
+    pub fn get(&self, k: usize) -> Option<(f64, f64)> {
+        let (a, h) = (*self.a.get(k)?, f64::from(*self.high.get(k)?) * self.unit);
+        Some((a - h, h))
     }
 }
 
@@ -142,24 +177,13 @@ const ZERO: Complex<f64> = Complex::new(0.0, 0.0);
 
 /// Splits `a` at `f_split` (MODEL.md §4 step 4): FFT, keep the bins at or below `f_split` for the
 /// low part and the others for the high part, IFFT both. No padding, no window; the bin at exactly
-/// `f_split` goes to the low part. Both parts come from inverse transforms of their own bins (for
-/// odd lengths the real and imaginary parts of one), so that `low + high = a` is a property of
-/// the partition (checked by the tests), not a definition.
-///
-/// Memory (`n` samples, even): a copy of the record is transformed in its own buffer, which
-/// becomes one of the parts, and a half spectrum (`n/2 + 1` complex: the record's size) is the
-/// only other large buffer; the bins of the smaller part are set aside meanwhile (for a 15 Hz
-/// split of a 500 Hz table signal, 6 % of them). The transforms are real ([`RealDft`]): one
-/// complex plan of `n/2` points, the record's size again, serves all three, out of place (no
-/// scratch). The peak is thus 4 × the record's size (the two parts, the spectrum, the plan;
-/// 32.5 MiB at 2²⁰ samples) on top of the record the caller keeps; [`Parts::from_record`]
-/// splits the record itself, so that its peak is just that. Odd lengths take two complex
-/// transforms of `n` points instead ([`split_odd`]). Records longer than [`CACHED_PLAN_MAX`] are
-/// transformed with a plan made for this call and dropped after it.
-/// The second part is allocated before the buffers that die with the call, so that those are
-/// freed from the top of the heap rather than leaving a hole under long-lived data.
+/// `f_split` goes to the low part. The low part is computed ([`low_part`]) and the high part is
+/// `a − low`; the tests check both against the definition evaluated directly.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
-    split(a.to_vec(), dt, f_split)
+    let mut low = vec![0.0; a.len()];
+    low_part(a, dt, f_split, |i, v| low[i] = v);
+    let high = a.iter().zip(&low).map(|(a, l)| a - l).collect();
+    (low, high)
 }
 
 /// Bins with a frequency up to this are in the low part: a relative tolerance keeps a bin that
@@ -177,161 +201,144 @@ fn forward_plan(len: usize) -> Arc<dyn Fft<f64>> {
     }
 }
 
-/// [`fft_split`] of an owned record, whose buffer becomes one of the parts.
-fn split(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
-    let n = a.len();
-    if n % 2 == 1 {
-        return split_odd(a, dt, f_split);
+/// The smallest divisor of `n` that is at least `at_least` (`n` itself if none is smaller).
+fn divisor_at_least(n: usize, at_least: usize) -> usize {
+    let mut best = n;
+    let mut d = 1;
+    while d * d <= n {
+        if n % d == 0 {
+            for c in [d, n / d] {
+                if c >= at_least && c < best {
+                    best = c;
+                }
+            }
+        }
+        d += 1;
     }
-    let mut second = vec![0.0; n];
-    let mut dft = RealDft::new(n);
-    let mut spectrum = vec![ZERO; n / 2 + 1];
-    dft.forward(&mut a, &mut spectrum);
-    let edge = edge(f_split);
-    let n_low = (0..spectrum.len()).take_while(|&k| bin_frequency(k, n, dt) <= edge).count();
-    // The part whose bins are fewer is set aside; the other is transformed first, into `a`.
-    let aside_is_low = 2 * n_low <= spectrum.len();
-    let aside_bins = if aside_is_low { 0..n_low } else { n_low..spectrum.len() };
-    let aside = spectrum[aside_bins.clone()].to_vec();
-    spectrum[aside_bins.clone()].fill(ZERO);
-    dft.inverse(&mut spectrum, &mut a);
-    spectrum.fill(ZERO);
-    spectrum[aside_bins].copy_from_slice(&aside);
-    drop(aside);
-    dft.inverse(&mut spectrum, &mut second);
-    if aside_is_low {
-        (second, a)
-    } else {
-        (a, second)
-    }
+    best
 }
 
-/// [`split`] of an odd number of samples, which cannot be packed in pairs: one complex transform
-/// forward and one back for both parts at once. With `X` the spectrum of `a` and `L`, `H` those
-/// of the parts (each `X` on its bins, zero elsewhere, and Hermitian), `L + i·H` is `X` with its
-/// high bins multiplied by `i`, and its inverse transform is `low + i·high`. The inverse is the
-/// forward transform of the conjugate, conjugated.
-fn split_odd(mut a: Vec<f64>, dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
+/// The low part of the split of `a` ([`fft_split`]): `emit(i, low_i)` is called once for every
+/// sample, in an order of its own.
+///
+/// Only the low bins `X[k]`, `|k| ≤ K`, are needed, and they are few (for a 15 Hz split of a
+/// 500 Hz table signal, 6 % of them), so the record is transformed in phases rather than as a
+/// whole: with `n = D·M` and `M > 2K`, phase `r` is `a[r], a[r + D], …` (`M` samples), and
+/// `X[k] = Σ_r w^{kr}·A_r[k]` (`w = e^{−2πi/n}`, `A_r` the `M`-point DFT of phase `r`). Back,
+/// phase `r` of the low part is the `M`-point inverse DFT of `Y_r[k] = X[k]·w^{−kr}` on bins
+/// `k mod M`, which do not overlap since `M > 2K`. Two phases share each transform, as the
+/// real and imaginary parts of its input or (their spectra being Hermitian) of its output;
+/// inverses are forward transforms of the conjugate, conjugated. The same sums in another
+/// order: the values are the full transform's to round-off, and the work about the same
+/// (`D` transforms of `n/D` points each way, plus `2·D·K < n` products), but the memory is an
+/// `M`-point buffer and plan and the `K` low bins (1.5 MiB for a 2²⁰-sample record at 2 ms,
+/// where `D = 16`), not a spectrum and plan of the whole record (16 MiB). `M` is the smallest
+/// divisor of `n` above `2K`: a record whose length has none (a prime) is transformed whole.
+fn low_part(a: &[f64], dt: f64, f_split: f64, mut emit: impl FnMut(usize, f64)) {
     let n = a.len();
-    let mut high = vec![0.0; n];
-    let fft = forward_plan(n);
+    let edge = edge(f_split);
+    let k_max = (1..=n / 2).take_while(|&k| bin_frequency(k, n, dt) <= edge).count();
+    if 2 * k_max + 1 >= n {
+        // Every bin is low.
+        a.iter().enumerate().for_each(|(i, &v)| emit(i, v));
+        return;
+    }
+    let m = divisor_at_least(n, 2 * k_max + 1);
+    let d = n / m;
+    let fft = forward_plan(m);
     let mut scratch = vec![ZERO; fft.get_inplace_scratch_len()];
-    let mut z: Vec<_> = a.iter().map(|&v| Complex::new(v, 0.0)).collect();
-    fft.process_with_scratch(&mut z, &mut scratch);
-    let edge = edge(f_split);
-    for (k, v) in z.iter_mut().enumerate() {
-        // conj(X) on a low bin, conj(i·X) = (−Im X, −Re X) on a high one.
-        *v = if bin_frequency(k, n, dt) <= edge { v.conj() } else { Complex::new(-v.im, -v.re) };
+    let mut buf = vec![ZERO; m];
+    let mut bins = vec![ZERO; k_max + 1];
+    let roots = &Roots::new(n);
+    // Phases `r` and `r + 1` (none past the last), and `w^{kr}`, `w^{k(r+1)}` for k = 0 … K.
+    let pairs = (0..d).step_by(2).map(|r| (r, r + 1 < d));
+    let powers = |r: usize, k_max: usize| {
+        let (mut j0, mut j1) = (0, 0);
+        (0..=k_max).map(move |_| {
+            let w = (roots.get(j0), roots.get(j1));
+            (j0, j1) = (wrap(j0 + r, n), wrap(j1 + r + 1, n));
+            w
+        })
+    };
+    for (r, pair) in pairs.clone() {
+        for (j, z) in buf.iter_mut().enumerate() {
+            let i = j * d + r;
+            *z = Complex::new(a[i], if pair { a[i + 1] } else { 0.0 });
+        }
+        fft.process_with_scratch(&mut buf, &mut scratch);
+        for (k, (x, (w0, w1))) in bins.iter_mut().zip(powers(r, k_max)).enumerate() {
+            // Z[k] = A_r[k] + i·A_{r+1}[k] and conj Z[−k] = A_r[k] − i·A_{r+1}[k].
+            let (z, zc) = (buf[k], buf[(m - k) % m].conj());
+            let (even, odd) = ((z + zc) * 0.5, (z - zc) * Complex::new(0.0, -0.5));
+            *x += w0 * even + if pair { w1 * odd } else { ZERO };
+        }
     }
-    fft.process_with_scratch(&mut z, &mut scratch);
     let scale = 1.0 / n as f64;
-    for ((l, h), c) in a.iter_mut().zip(&mut high).zip(&z) {
-        (*l, *h) = (c.re * scale, -c.im * scale);
-    }
-    (a, high)
-}
-
-/// Real DFTs of one even length `n` by one forward complex FFT plan of `n/2` points, which
-/// transforms the samples packed in pairs, `z[m] = x[2m] + i·x[2m+1]`; the half spectrum follows
-/// from `Z[k]` and `Z[n/2 − k]` (half the work and the memory of a complex transform of the
-/// record). An inverse is the forward transform of the conjugate, conjugated, so that the one
-/// plan serves both directions.
-struct RealDft {
-    n: usize,
-    fft: Arc<dyn Fft<f64>>,
-    scratch: Vec<Complex<f64>>,
-    twiddles: Twiddles,
-}
-
-impl RealDft {
-    fn new(n: usize) -> Self {
-        assert!(n % 2 == 0, "RealDft of an odd length {n}");
-        let fft = forward_plan(n / 2);
-        RealDft { n, scratch: vec![ZERO; fft.get_outofplace_scratch_len()], fft, twiddles: Twiddles::new(n) }
-    }
-
-    /// The half spectrum `X[0 ..= n/2]` of `x` (unnormalised) into `spectrum`; `x` is overwritten.
-    fn forward(&mut self, x: &mut [f64], spectrum: &mut [Complex<f64>]) {
-        let half = self.n / 2;
-        self.fft.process_outofplace_with_scratch(as_complex(x), &mut spectrum[..half], &mut self.scratch);
-        // With E, O the spectra of the even and odd samples: Z[k] = E[k] + i·O[k] and
-        // conj Z[half − k] = E[k] − i·O[k] (Z[half] = Z[0]); X[k] = E[k] + w^k·O[k] and
-        // X[half − k] = conj(E[k] − w^k·O[k]), w = e^{−2πi/n}.
-        for k in 0..=half / 2 {
-            let j = half - k;
-            let (zk, zj) = (spectrum[k], spectrum[if k == 0 { 0 } else { j }]);
-            let even = (zk + zj.conj()) * 0.5;
-            let odd = (zk - zj.conj()) * Complex::new(0.0, -0.5);
-            let t = self.twiddles.get(k) * odd;
-            spectrum[k] = even + t;
-            spectrum[j] = (even - t).conj();
+    for (r, pair) in pairs {
+        buf.fill(ZERO);
+        for (k, (x, (w0, w1))) in bins.iter().zip(powers(r, k_max)).enumerate() {
+            let y0 = x * w0.conj();
+            let y1 = if pair { x * w1.conj() } else { ZERO };
+            // V = Y_r + i·Y_{r+1}, with V[−k] = conj Y_r[k] + i·conj Y_{r+1}[k], conjugated.
+            buf[k] = (y0 + y1 * Complex::i()).conj();
+            if k > 0 {
+                buf[m - k] = y0 + y1 * Complex::new(0.0, -1.0);
+            }
         }
-    }
-
-    /// `x` (normalised) from its half spectrum `X[0 ..= n/2]`; `spectrum` is overwritten.
-    fn inverse(&mut self, spectrum: &mut [Complex<f64>], x: &mut [f64]) {
-        let scale = 1.0 / self.n as f64;
-        let half = self.n / 2;
-        // The packed spectrum 2·Z[k] = s + i·d (the inverse of the forward step's relations),
-        // and 2·Z[half − k] = conj s + i·conj d; written conjugated.
-        for k in 0..=half / 2 {
-            let j = half - k;
-            let (xk, xj) = (spectrum[k], spectrum[j]);
-            let s = xk + xj.conj();
-            let d = (xk - xj.conj()) * self.twiddles.get(k).conj();
-            let i_d = Complex::new(-d.im, d.re);
-            spectrum[k] = (s + i_d).conj();
-            spectrum[j] = s - i_d;
-        }
-        self.fft.process_outofplace_with_scratch(&mut spectrum[..half], as_complex(x), &mut self.scratch);
-        // x[2m] + i·x[2m+1] = conj(result[m]) / n (the 1/2 of Z folded in).
-        for pair in x.chunks_exact_mut(2) {
-            pair[0] *= scale;
-            pair[1] *= -scale;
+        fft.process_with_scratch(&mut buf, &mut scratch);
+        for (j, z) in buf.iter().enumerate() {
+            let i = j * d + r;
+            emit(i, z.re * scale);
+            if pair {
+                emit(i + 1, -z.im * scale);
+            }
         }
     }
 }
 
-/// `x` as the complex numbers `x[2m] + i·x[2m+1]`, in place (`x.len()` even).
-fn as_complex(x: &mut [f64]) -> &mut [Complex<f64>] {
-    // SAFETY: `Complex<f64>` is `#[repr(C)]` with fields `re`, `im` (num-complex documents it
-    // as layout-compatible with `[f64; 2]`): same alignment as f64, twice the size; the slice
-    // borrows `x` mutably for its whole lifetime.
-    unsafe { std::slice::from_raw_parts_mut(x.as_mut_ptr().cast(), x.len() / 2) }
+/// `j mod n` for `j < 2n`.
+fn wrap(j: usize, n: usize) -> usize {
+    if j >= n {
+        j - n
+    } else {
+        j
+    }
 }
 
-/// `w^k = e^{−2πik/n}` for `k ≤ n/4` as the product of a coarse and a fine table entry (about
-/// `√n` entries rather than `n/4`: 4 MiB less at 2²⁰ samples; within 2 ulp of `sin_cos`).
-struct Twiddles {
+/// `w^j = e^{−2πij/n}` for `j < n` as the product of a coarse and a fine table entry (about
+/// `2·√n` entries rather than `n`: 16 KiB instead of 16 MiB at 2²⁰ samples; within 2 ulp of
+/// `sin_cos`).
+struct Roots {
     bits: u32,
     fine: Vec<Complex<f64>>,
     coarse: Vec<Complex<f64>>,
 }
 
-impl Twiddles {
+impl Roots {
     fn new(n: usize) -> Self {
-        let quarter = n / 4;
-        let bits = (usize::BITS - quarter.leading_zeros()).div_ceil(2);
-        let w = |k: usize| {
-            let (s, c) = (-2.0 * std::f64::consts::PI * k as f64 / n as f64).sin_cos();
+        let bits = (usize::BITS - n.leading_zeros()).div_ceil(2);
+        let w = |j: usize| {
+            let (s, c) = (-2.0 * std::f64::consts::PI * j as f64 / n as f64).sin_cos();
             Complex::new(c, s)
         };
         let fine = (0..1 << bits).map(w).collect();
-        let coarse = (0..=quarter >> bits).map(|i| w(i << bits)).collect();
-        Twiddles { bits, fine, coarse }
+        let coarse = (0..=n >> bits).map(|i| w(i << bits)).collect();
+        Roots { bits, fine, coarse }
     }
 
-    fn get(&self, k: usize) -> Complex<f64> {
-        self.coarse[k >> self.bits] * self.fine[k & ((1 << self.bits) - 1)]
+    #[inline]
+    fn get(&self, j: usize) -> Complex<f64> {
+        self.coarse[j >> self.bits] * self.fine[j & ((1 << self.bits) - 1)]
     }
 }
 
-/// Longest record whose FFT plan the split leaves in the per-thread planner of `crate::fft`
-/// for reuse. The plan of a record takes about 8 bytes per sample (the twiddles of `n/2`
-/// points; 16 for odd lengths): kept for every length a thread ever saw, that of one
-/// 2²⁰-sample record would pin 8 MiB for the life of the process, half of what the FMU
-/// instance itself keeps. Planning costs about one transform; up to this length the plans take
-/// at most 1 MiB and are kept (Bluestein plans of awkward lengths cost more to make than to run).
+/// Longest transform whose plan the split leaves in the per-thread planner of `crate::fft` for
+/// reuse. A plan takes about 16 bytes per point (its twiddles); the split's transforms are one
+/// phase long ([`low_part`]: 2¹⁶ points for a 2²⁰-sample record at 2 ms), or the whole record
+/// when its length has no divisor above the band. Kept for every length a thread ever saw, the
+/// plan of a 2²⁰-point transform would pin 16 MiB for the life of the process. Planning costs
+/// about one transform; up to this length the plans take at most 1 MiB and are kept (Bluestein
+/// plans of awkward lengths cost more to make than to run).
 pub const CACHED_PLAN_MAX: usize = 1 << 16;
 
 /// Damping ratios of the two sections of a 4th-order Butterworth low-pass: `sin(π/8)`, `sin(3π/8)`.
@@ -363,59 +370,59 @@ mod tests {
         }
     }
 
-    /// The packed real transforms equal a direct DFT, forward and back (with `n/2` odd and even,
-    /// and a non-power of two, incl. the shortest).
-    #[test]
-    fn real_dft_is_the_dft() {
-        for n in [2usize, 6, 8, 30, 64, 1000] {
-            let x: Vec<f64> = (0..n).map(|k| ((k * 7919) % 113) as f64 / 50.0 - 1.0).collect();
-            let mut dft = RealDft::new(n);
-            let (mut work, mut spectrum) = (x.clone(), vec![ZERO; n / 2 + 1]);
-            dft.forward(&mut work, &mut spectrum);
-            let scale: f64 = x.iter().map(|v| v.abs()).sum();
-            for (k, got) in spectrum.iter().enumerate() {
-                let want: Complex<f64> = x
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &v)| v * Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * (j * k % n) as f64 / n as f64))
-                    .sum();
-                assert!((got - want).norm() < 1e-13 * scale, "n = {n}, bin {k}: {got} vs {want}");
-            }
-            let mut back = vec![0.0; n];
-            dft.inverse(&mut spectrum, &mut back);
-            for (b, v) in back.iter().zip(&x) {
-                assert!((b - v).abs() < 1e-14, "n = {n}: {b} vs {v}");
-            }
-        }
-    }
-
-    /// Both paths of the split (packed real transforms for even lengths, one complex transform
-    /// each way for odd ones) equal the definition evaluated directly: a DFT, the bins at or
-    /// below `f_split` for the low part and the rest for the high part, an inverse DFT of each.
+    /// The split equals the definition evaluated directly (a DFT, the bins at or below `f_split`
+    /// for the low part and the rest for the high part, an inverse DFT of each) whatever the
+    /// phases: one-point phases (n = 2, 3, 8), an odd number of them (301 = 7·43, 999 = 9·111),
+    /// two (998), ten (1000), a single one (997 is prime; and a 200 Hz split, whose band only
+    /// the whole record exceeds), and a split with every bin low (250 Hz, the Nyquist frequency).
     #[test]
     fn split_is_the_direct_definition_for_odd_and_even_lengths() {
         let dt = 0.002;
-        for n in [3usize, 7, 8, 301, 998, 999] {
+        let cases = [3usize, 7, 8, 301, 997, 998, 999, 1000].map(|n| (n, 15.0));
+        for (n, f_split) in cases.into_iter().chain([(2, 15.0), (1000, 200.0), (999, 250.0)]) {
             let a: Vec<f64> = (0..n).map(|k| ((k * 7919) % 113) as f64 / 50.0 - 1.0).collect();
             let w = |jk: usize| Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * (jk % n) as f64 / n as f64);
             let x: Vec<Complex<f64>> = (0..n).map(|k| a.iter().enumerate().map(|(j, &v)| v * w(j * k)).sum()).collect();
             let part = |low: bool| -> Vec<f64> {
                 (0..n)
                     .map(|j| {
-                        let bins = (0..n).filter(|&k| (bin_frequency(k, n, dt) <= 15.0) == low);
+                        let bins = (0..n).filter(|&k| (bin_frequency(k, n, dt) <= f_split) == low);
                         bins.map(|k| x[k] * w(j * k).conj()).sum::<Complex<f64>>().re / n as f64
                     })
                     .collect()
             };
-            let (low, high) = fft_split(&a, dt, 15.0);
+            let (low, high) = fft_split(&a, dt, f_split);
             for (got, want) in [(&low, part(true)), (&high, part(false))] {
                 for (g, w) in got.iter().zip(&want) {
-                    assert!((g - w).abs() < 1e-12, "n = {n}: {g} vs {w}");
+                    assert!((g - w).abs() < 1e-12, "n = {n}, {f_split} Hz: {g} vs {w}");
                 }
             }
             for k in 0..n {
                 assert!((low[k] + high[k] - a[k]).abs() < 1e-13, "n = {n}");
             }
+        }
+    }
+
+    /// The parts an FMU keeps are the reference's split with the high part rounded to `f32`
+    /// (relative to the power of two at the record's peak, so also for records far outside the
+    /// range of `f32`), and still add up to the record.
+    #[test]
+    fn parts_are_the_reference_split_in_single_precision() {
+        for size in [1.0, 1e300, 1e-300] {
+            let accel = (0..999).map(|k| size * (((k * 7919) % 113) as f64 / 50.0 - 1.0)).collect();
+            let record = Record { dt: 0.01, accel, name: "test".into() };
+            let p = SignalParams { pga: 0.0, ..SignalParams::default() };
+            let r = Reference::from_record(&record, &p).unwrap();
+            let parts = Parts::from_record(record, &p).unwrap();
+            let peak = r.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert_eq!((parts.len(), parts.dt(), parts.duration()), (r.a.len(), r.dt, r.duration()));
+            for k in 0..r.a.len() {
+                let (low, high) = parts.get(k).unwrap();
+                assert!((high - r.high[k]).abs() <= 2f64.powi(-24) * peak, "{size}: {high} vs {}", r.high[k]);
+                assert!((low - r.low[k]).abs() <= 2f64.powi(-23) * peak, "{size}: {low} vs {}", r.low[k]);
+                assert!((low + high - r.a[k]).abs() <= 1e-15 * peak, "{size}");
+            }
+            assert_eq!(parts.get(r.a.len()), None);
         }
     }
 

@@ -17,10 +17,10 @@ use std::sync::Arc;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Excitation {
     /// A whole record, split by FFT beforehand and linearly interpolated between samples
-    /// (shared, so that saving an FMU state does not copy the record). A simulation that is
-    /// given the only handle keeps just `low` and `high` (it never reads `a`).
+    /// (shared, so that saving an FMU state does not copy the record).
     Record(Arc<Reference>),
-    /// The split parts of a record alone ([`Parts::from_record`]), as an FMU instance keeps them.
+    /// The split record as an FMU instance keeps it ([`Parts::from_record`]: 12 bytes per
+    /// sample instead of the 24 of a [`Reference`], the high part in single precision).
     Parts(Arc<Parts>),
     /// `a_in` streamed step by step and split causally at `f_split` (Hz).
     Stream { f_split: f64 },
@@ -50,39 +50,52 @@ const BOUNDARY_SNAP: f64 = 1e-6;
 /// How many step lengths keep their discretisation (a run with aligned steps uses one or two).
 const CACHE_SIZE: usize = 8;
 
-/// The record samples a simulation reads (MODEL.md §4 step 5).
+/// The record samples a simulation reads (MODEL.md §4 step 5), shared with the caller.
 #[derive(Clone, Debug)]
 enum Samples {
-    /// A reference shared with the caller: read in place, nothing copied.
-    Shared(Arc<Reference>),
-    /// Only the two parts the loop reads: given as such, or a reference handed over to the
-    /// simulation alone. The scaled record `a = low + high` is not needed to simulate, and not
-    /// keeping it cuts the memory of an FMU instance by a third (16 instead of 24 MiB at 2²⁰
-    /// samples).
+    Reference(Arc<Reference>),
     Parts(Arc<Parts>),
 }
 
 impl Samples {
-    fn new(r: Arc<Reference>) -> Self {
-        match Arc::try_unwrap(r) {
-            Ok(Reference { dt, low, high, .. }) => Samples::Parts(Arc::new(Parts { dt, low, high })),
-            Err(shared) => Samples::Shared(shared),
+    fn dt(&self) -> f64 {
+        match self {
+            Samples::Reference(r) => r.dt,
+            Samples::Parts(p) => p.dt(),
         }
     }
 
-    /// `(dt, low, high)`.
-    #[inline]
-    fn get(&self) -> (f64, &[f64], &[f64]) {
+    fn len(&self) -> usize {
         match self {
-            Samples::Shared(r) => (r.dt, &r.low, &r.high),
-            Samples::Parts(p) => (p.dt, &p.low, &p.high),
+            Samples::Reference(r) => r.low.len(),
+            Samples::Parts(p) => p.len(),
+        }
+    }
+
+    /// `(low, high)` of sample `k`, zero past the end.
+    #[inline]
+    fn get(&self, k: usize) -> (f64, f64) {
+        match self {
+            Samples::Reference(r) => (at(&r.low, k), at(&r.high, k)),
+            Samples::Parts(p) => p.get(k).unwrap_or((0.0, 0.0)),
+        }
+    }
+
+    /// Both parts interpolated at `t` (as [`interpolate`]).
+    #[inline]
+    fn interpolate(&self, t: f64) -> (f64, f64) {
+        match grid(t, self.dt(), self.len()) {
+            Ok((k, frac)) => {
+                let ((l0, h0), (l1, h1)) = (self.get(k), self.get(k + 1));
+                (l0 * (1.0 - frac) + l1 * frac, h0 * (1.0 - frac) + h1 * frac)
+            }
+            Err(v) => (v, v),
         }
     }
 
     /// `N·dt` (as [`Reference::duration`]).
     fn duration(&self) -> f64 {
-        let (dt, low, _) = self.get();
-        low.len() as f64 * dt
+        self.len() as f64 * self.dt()
     }
 }
 
@@ -195,7 +208,7 @@ impl Simulation {
     /// A loop at rest at `t = 0`: plant `p` controlled with `design`'s gains.
     pub fn new(p: &Params, design: &Design, excitation: Excitation) -> Self {
         let (stream, record) = match excitation {
-            Excitation::Record(r) => (None, Some(Samples::new(r))),
+            Excitation::Record(r) => (None, Some(Samples::Reference(r))),
             Excitation::Parts(p) => (None, Some(Samples::Parts(p))),
             Excitation::Stream { f_split } => (Some(f_split), None),
         };
@@ -293,8 +306,8 @@ impl Simulation {
     /// (also when the step ends within [`BOUNDARY_SNAP`] of it), or `t_end`.
     fn next_boundary(&self, t_end: f64) -> (f64, bool) {
         let Some(r) = &self.record else { return (t_end, true) };
-        let (dt, low, _) = r.get();
-        if self.t >= low.len() as f64 * dt {
+        let dt = r.dt();
+        if self.t >= r.duration() {
             return (t_end, true);
         }
         let k = floor(self.t / dt + BOUNDARY_SNAP);
@@ -338,8 +351,7 @@ impl Simulation {
     fn inputs_at(&self, t: f64) -> [f64; NW] {
         let mut w = self.held;
         if let Some(r) = &self.record {
-            let (dt, low, high) = r.get();
-            (w[Input::ALow as usize], w[Input::AHigh as usize]) = interpolate_pair(low, high, dt, t);
+            (w[Input::ALow as usize], w[Input::AHigh as usize]) = r.interpolate(t);
         }
         w
     }
@@ -391,36 +403,35 @@ fn floor(x: f64) -> f64 {
     }
 }
 
-/// [`interpolate`] of two sample series of one length at one time (one division, one floor).
+/// Where `t` is on a grid of `n` samples `dt` apart: `Ok((k, frac))` with `t = (k + frac)·dt`,
+/// `0 ≤ frac < 1`, `k < n`; outside the record the value there, `Err(0)` (`Err(NaN)` for a NaN `t`).
 #[inline]
-fn interpolate_pair(a: &[f64], b: &[f64], dt: f64, t: f64) -> (f64, f64) {
+fn grid(t: f64, dt: f64, n: usize) -> Result<(usize, f64), f64> {
     let pos = t / dt;
-    if a.len() != b.len() || !(pos >= 0.0) || pos >= a.len() as f64 {
-        return (interpolate(a, dt, t), interpolate(b, dt, t));
+    // Also `pos` NaN, which the comparisons below would not catch.
+    if !(pos >= 0.0) {
+        return Err(if pos.is_nan() { f64::NAN } else { 0.0 });
+    }
+    if pos >= n as f64 {
+        return Err(0.0);
     }
     let k = floor(pos);
-    let frac = pos - k;
-    let k = k as usize;
-    let at = |s: &[f64], i: usize| s.get(i).copied().unwrap_or(0.0);
-    (at(a, k) * (1.0 - frac) + at(a, k + 1) * frac, at(b, k) * (1.0 - frac) + at(b, k + 1) * frac)
+    Ok((k as usize, pos - k))
+}
+
+/// Sample `k` of `s`, zero past the end.
+#[inline]
+fn at(s: &[f64], k: usize) -> f64 {
+    s.get(k).copied().unwrap_or(0.0)
 }
 
 /// Linear interpolation of samples `s` (at `k·dt`) at `t`, with `s[N] = 0` and zero beyond
 /// (MODEL.md §4 step 5).
 pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
-    let pos = t / dt;
-    // Also `pos` NaN, which the comparisons below would not catch.
-    if !(pos >= 0.0) {
-        return if pos.is_nan() { f64::NAN } else { 0.0 };
+    match grid(t, dt, s.len()) {
+        Ok((k, frac)) => at(s, k) * (1.0 - frac) + at(s, k + 1) * frac,
+        Err(v) => v,
     }
-    if pos >= s.len() as f64 {
-        return 0.0;
-    }
-    let k = floor(pos);
-    let frac = pos - k;
-    let k = k as usize;
-    let at = |i: usize| s.get(i).copied().unwrap_or(0.0);
-    at(k) * (1.0 - frac) + at(k + 1) * frac
 }
 
 #[cfg(test)]

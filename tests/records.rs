@@ -226,3 +226,38 @@ fn csv_time_offset_and_blank_lines() {
     assert_eq!(r.accel, vec![1.0, 2.0, 3.0]);
     assert!((r.dt - 0.005).abs() < 1e-15);
 }
+
+/// The file is parsed as it is read, 64 KiB at a time: lines split across reads (also between
+/// the `\r` and the `\n` of a CRLF), a line longer than a read, and a last line without a line
+/// end give the record that parsing the whole text gives.
+#[test]
+fn reading_in_chunks_is_parsing_the_whole_text() {
+    let dir = TempDir::new("chunks");
+    let values: Vec<String> = (0..30_000).map(|k| format!("{:.7E}", ((k * 7919) % 2003) as f64 / 1e4 - 0.1)).collect();
+    let header = "PEER STRONG MOTION TEST\nchunked read\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=  30000, DT=   .0100 SEC\n";
+    let rows = values.chunks(5).map(|c| c.join("  ")).collect::<Vec<_>>().join("\r\n");
+    // Line 2 padded so that the first read ends between a `\r` and its `\n`.
+    let crlf = format!("{header}{rows}");
+    let pad = 65_535 - crlf[..65_536].rfind('\r').unwrap();
+    let crlf = crlf.replacen("chunked read", &format!("chunked read{}", " ".repeat(pad)), 1);
+    assert_eq!(&crlf.as_bytes()[65_535..65_537], b"\r\n");
+    for (name, text) in [
+        ("crlf.AT2", crlf),
+        ("one-line.AT2", format!("{header}{}\n", values.join(" "))),
+        ("columns.csv", (0..30_000).map(|k| format!("{},{}\r\n", k as f64 * 0.01, values[k])).collect()),
+    ] {
+        assert!(text.len() > 3 * 65_536, "{name}: longer than a few reads");
+        let path = dir.write(name, &text);
+        let read = read_record(&path, None).unwrap_or_else(|e| panic!("{e}"));
+        let parsed = dlst::records::parse_record(text.as_bytes(), &path.display().to_string(), None).unwrap();
+        assert_eq!(read, parsed, "{name}");
+        assert_eq!(read.accel.len(), 30_000, "{name}");
+        let scale = if name.ends_with("AT2") { G } else { 1.0 };
+        assert!(read.accel.iter().zip(&values).all(|(a, v)| *a == v.parse::<f64>().unwrap() * scale), "{name}");
+    }
+    // A blank header line 4 is an error only if something follows it.
+    let e = expect_err(&dir.write("blank4.AT2", "\n\n\n\n1 2\n"), None);
+    assert!(e.line == Some(4) && e.message.contains("NPTS"), "{e}");
+    let e = expect_err(&dir.write("blank.AT2", "\n \n\n\r\n\n\t\n"), None);
+    assert!(e.message.contains("empty"), "{e}");
+}

@@ -133,7 +133,7 @@ fn prepare(c: &Config, resources: Option<&Path>) -> Result<Prepared, String> {
         };
         // The record is split in its own buffer and only the parts are kept (MODEL.md §4).
         let parts = Parts::from_record(record, &c.signal).map_err(|e| e.to_string())?;
-        let (duration, dt) = (parts.duration(), parts.dt);
+        let (duration, dt) = (parts.duration(), parts.dt());
         (Excitation::Parts(Arc::new(parts)), duration, dt)
     };
     let sim = Simulation::new(&c.params, &design, excitation);
