@@ -20,91 +20,27 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput};
 use dlst::case::run_case;
 use dlst::design::design;
-use dlst::fmi::types::*;
 use dlst::params::Params;
 use dlst::plant::Output;
 use dlst::records::{read_record, Record};
 use dlst::signal::{fft_split, Parts, Reference, SignalParams};
 use dlst::sim::{Excitation, Simulation};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::ffi::{c_void, CString};
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
-// ---------------------------------------------------------------------------------------------
-// Counting allocator: live and peak heap bytes of the whole process (the benchmarks run on one
-// thread). Two relaxed atomic adds per allocation; the timed hot paths do not allocate.
-
-struct Counting;
-
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-fn grew(bytes: usize) {
-    let now = LIVE.fetch_add(bytes, Relaxed) + bytes;
-    PEAK.fetch_max(now, Relaxed);
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let p = System.alloc(l);
-        if !p.is_null() {
-            grew(l.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        let p = System.alloc_zeroed(l);
-        if !p.is_null() {
-            grew(l.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        System.dealloc(p, l);
-        LIVE.fetch_sub(l.size(), Relaxed);
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, new_size: usize) -> *mut u8 {
-        let q = System.realloc(p, l, new_size);
-        if !q.is_null() {
-            if new_size >= l.size() {
-                grew(new_size - l.size());
-            } else {
-                LIVE.fetch_sub(l.size() - new_size, Relaxed);
-            }
-        }
-        q
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: Counting = Counting;
-
-/// Live bytes now, and the peak is reset to them (so the next [`peak_since`] is relative).
-fn mark() -> usize {
-    let live = LIVE.load(Relaxed);
-    PEAK.store(live, Relaxed);
-    live
-}
-
-fn live() -> usize {
-    LIVE.load(Relaxed)
-}
-
-fn peak() -> usize {
-    PEAK.load(Relaxed)
-}
+#[path = "../tests/support/counting.rs"]
+mod counting;
+#[path = "../tests/support/fmu.rs"]
+mod fmu;
+use counting::{live, mark, peak};
+use fmu::{tiled, write_at2, Fmu, H, READ};
 
 // ---------------------------------------------------------------------------------------------
 // Inputs.
 
 const TAFT: &str = "RSN15_KERN_TAF021.AT2";
-/// Communication step of the FMU runs (s).
-const H: f64 = 1e-3;
-
 fn motions_dir() -> PathBuf {
     match std::env::var_os("DLST_MOTIONS") {
         Some(d) => PathBuf::from(d),
@@ -122,12 +58,6 @@ fn taft() -> (Record, Option<PathBuf>) {
             (dlst::synthetic::default_record(), None)
         }
     }
-}
-
-/// `record` repeated (and cut) to `n` samples.
-fn tiled(record: &Record, n: usize) -> Record {
-    let accel = record.accel.iter().copied().cycle().take(n).collect();
-    Record { dt: record.dt, accel, name: format!("{} tiled to {n} samples", record.name) }
 }
 
 /// A deterministic broadband signal (xorshift noise) of `n` samples, for the FFT split.
@@ -158,93 +88,6 @@ fn steps(duration: f64) -> usize {
 
 // ---------------------------------------------------------------------------------------------
 // The FMU through its C API: the `extern "C"` functions of the rlib, called directly.
-
-/// The no-op logger. Stable Rust cannot define a variadic function: this one has the fixed
-/// arguments only and is transmuted to the variadic `fmi2CallbackLogger` (ABI-compatible on
-/// x86-64 System V and AArch64 Linux; see `src/fmi/export_tests.rs`).
-unsafe extern "C" fn noop_logger(
-    _env: fmi2ComponentEnvironment,
-    _name: fmi2String,
-    _status: fmi2Status,
-    _category: fmi2String,
-    _message: fmi2String,
-) {
-}
-
-type FixedLogger = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
-
-fn callbacks() -> fmi2CallbackFunctions {
-    // SAFETY: see `noop_logger`.
-    let logger =
-        unsafe { std::mem::transmute::<FixedLogger, unsafe extern "C" fn(_, _, _, _, _, ...)>(noop_logger) };
-    fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut::<c_void>(),
-    }
-}
-
-/// Value reference of FMU variable `name` (positions in the variable table, 1-based).
-fn vr(name: &str) -> fmi2ValueReference {
-    let i = dlst::fmi::variables::variables().iter().position(|v| v.name == name);
-    i.unwrap_or_else(|| panic!("no FMU variable {name}")) as fmi2ValueReference + 1
-}
-
-/// The outputs a master reads after each step.
-const READ: [&str; 4] = ["table.a", "table.u", "lower.a", "relative.u"];
-
-/// An initialised FMU instance (freed on drop).
-struct Fmu {
-    c: fmi2Component,
-    t: f64,
-    out_vrs: [fmi2ValueReference; READ.len()],
-}
-
-impl Fmu {
-    /// Instantiate → `signal.file` (empty: built-in record) → setup → initialisation → ready.
-    fn new(file: &str) -> Fmu {
-        let cb = callbacks();
-        let guid = CString::new(dlst::fmi::variables::guid()).unwrap();
-        unsafe {
-            let c = dlst::fmi2Instantiate(c"bench".as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
-            assert!(!c.is_null(), "fmi2Instantiate failed");
-            let file = CString::new(file).unwrap();
-            let file_vr = vr("signal.file");
-            assert_eq!(dlst::fmi2SetString(c, &file_vr, 1, &file.as_ptr()), fmi2OK);
-            assert_eq!(dlst::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(dlst::fmi2EnterInitializationMode(c), fmi2OK);
-            assert_eq!(dlst::fmi2ExitInitializationMode(c), fmi2OK);
-            Fmu { c, t: 0.0, out_vrs: READ.map(vr) }
-        }
-    }
-
-    #[inline(always)]
-    fn step(&mut self) {
-        let status = unsafe { dlst::fmi2DoStep(self.c, self.t, H, fmi2True) };
-        debug_assert_eq!(status, fmi2OK);
-        black_box(status);
-        self.t += H;
-    }
-
-    #[inline(always)]
-    fn read(&self) -> [f64; READ.len()] {
-        let mut y = [0.0; READ.len()];
-        let status = unsafe { dlst::fmi2GetReal(self.c, self.out_vrs.as_ptr(), READ.len(), y.as_mut_ptr()) };
-        debug_assert_eq!(status, fmi2OK);
-        y
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe {
-            dlst::fmi2Terminate(self.c);
-            dlst::fmi2FreeInstance(self.c);
-        }
-    }
-}
 
 fn file_of(path: &Option<PathBuf>) -> String {
     path.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
@@ -497,23 +340,6 @@ fn scaling_table(since: SystemTime) {
 
 fn mib(b: usize) -> String {
     format!("{:.3} MiB ({:.3} MB)", b as f64 / (1 << 20) as f64, b as f64 / 1e6)
-}
-
-/// Writes `record` as a PEER .AT2 file (values in g) to the temporary directory.
-fn write_at2(record: &Record, name: &str) -> PathBuf {
-    use std::io::Write;
-    let path = std::env::temp_dir().join(name);
-    let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-    writeln!(f, "TILED RECORD IN PEER AT2 LAYOUT\n{}\nACCELERATION TIME SERIES IN UNITS OF G", record.name).unwrap();
-    writeln!(f, "NPTS= {:>7}, DT= {:.4} SEC", record.accel.len(), record.dt).unwrap();
-    for chunk in record.accel.chunks(5) {
-        for a in chunk {
-            write!(f, " {:15.7E}", a / dlst::records::G).unwrap();
-        }
-        writeln!(f).unwrap();
-    }
-    drop(f);
-    path
 }
 
 /// `VmRSS` or `VmHWM` (peak RSS) of this process, KiB.

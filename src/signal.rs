@@ -103,7 +103,7 @@ impl Parts {
         // The power of two at or below the peak (exact to divide by); 1 for a subnormal peak.
         let unit = if peak.is_normal() { f64::from_bits(peak.to_bits() & 0x7ff0_0000_0000_0000) } else { 1.0 };
         let mut high = vec![0.0f32; a.len()];
-        low_part(&a, dt, p.f_split, |i, low| high[i] = ((a[i] - low) / unit) as f32);
+        low_part(&a, dt, p.f_split, &mut HighPart { a: &a, high: &mut high, unit });
         Ok(Parts { dt, a, high, unit })
     }
 
@@ -181,7 +181,7 @@ const ZERO: Complex<f64> = Complex::new(0.0, 0.0);
 /// `a − low`; the tests check both against the definition evaluated directly.
 pub fn fft_split(a: &[f64], dt: f64, f_split: f64) -> (Vec<f64>, Vec<f64>) {
     let mut low = vec![0.0; a.len()];
-    low_part(a, dt, f_split, |i, v| low[i] = v);
+    low_part(a, dt, f_split, low.as_mut_slice());
     let high = a.iter().zip(&low).map(|(a, l)| a - l).collect();
     (low, high)
 }
@@ -218,32 +218,31 @@ fn divisor_at_least(n: usize, at_least: usize) -> usize {
     best
 }
 
-/// The low part of the split of `a` ([`fft_split`]): `emit(i, low_i)` is called once for every
-/// sample, in an order of its own.
+/// The low part of the split of `a` ([`fft_split`]), handed to `out` one phase at a time.
 ///
 /// Only the low bins `X[k]`, `|k| ≤ K`, are needed, and they are few (for a 15 Hz split of a
 /// 500 Hz table signal, 6 % of them), so the record is transformed in phases rather than as a
-/// whole: with `n = D·M` and `M > 2K`, phase `r` is `a[r], a[r + D], …` (`M` samples), and
-/// `X[k] = Σ_r w^{kr}·A_r[k]` (`w = e^{−2πi/n}`, `A_r` the `M`-point DFT of phase `r`). Back,
-/// phase `r` of the low part is the `M`-point inverse DFT of `Y_r[k] = X[k]·w^{−kr}` on bins
-/// `k mod M`, which do not overlap since `M > 2K`. Two phases share each transform, as the
-/// real and imaginary parts of its input or (their spectra being Hermitian) of its output;
-/// inverses are forward transforms of the conjugate, conjugated. The same sums in another
-/// order: the values are the full transform's to round-off, and the work about the same
-/// (`D` transforms of `n/D` points each way, plus `2·D·K < n` products), but the memory is an
-/// `M`-point buffer and plan and the `K` low bins (1.5 MiB for a 2²⁰-sample record at 2 ms,
-/// where `D = 16`), not a spectrum and plan of the whole record (16 MiB). `M` is the smallest
-/// divisor of `n` above `2K`: a record whose length has none (a prime) is transformed whole.
-fn low_part(a: &[f64], dt: f64, f_split: f64, mut emit: impl FnMut(usize, f64)) {
+/// whole: with `n = D·M`, phase `r` is `a[r], a[r + D], …` (`M` samples), and
+/// `X[k] = Σ_r w^{kr}·A_r[k mod M]` (`w = e^{−2πi/n}`, `A_r` the `M`-point DFT of phase `r`).
+/// Back, phase `r` of the low part is the `M`-point inverse DFT of the low bins' `X[k]·w^{−kr}`
+/// folded onto bins `k mod M` (summed where `M ≤ 2K` makes them meet). Two phases share each
+/// transform, as the real and imaginary parts of its input or (their spectra being Hermitian)
+/// of its output; inverses are forward transforms of the conjugate, conjugated. The same sums
+/// in another order: the values are the full transform's to round-off. The work is `D`
+/// transforms of `M` points each way plus `2·D·K` products, about that of whole transforms for
+/// `M > K`; the memory is an `M`-point buffer, its scratch and plan and the `K` low bins, where a
+/// whole transform needs a spectrum and a plan of the record's size. `M` is the smallest divisor
+/// of `n` above `K` (for a 2²⁰-sample record at 2 ms, `K` = 31 457 and `M` = 2¹⁵: 2 MiB in all,
+/// instead of 16); a record whose length has none (a prime) is transformed whole.
+fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) {
     let n = a.len();
     let edge = edge(f_split);
     let k_max = (1..=n / 2).take_while(|&k| bin_frequency(k, n, dt) <= edge).count();
     if 2 * k_max + 1 >= n {
         // Every bin is low.
-        a.iter().enumerate().for_each(|(i, &v)| emit(i, v));
-        return;
+        return out.phase(0, 1, a.iter().copied());
     }
-    let m = divisor_at_least(n, 2 * k_max + 1);
+    let m = divisor_at_least(n, k_max + 1);
     let d = n / m;
     let fft = forward_plan(m);
     let mut scratch = vec![ZERO; fft.get_inplace_scratch_len()];
@@ -280,18 +279,53 @@ fn low_part(a: &[f64], dt: f64, f_split: f64, mut emit: impl FnMut(usize, f64)) 
             let y0 = x * w0.conj();
             let y1 = if pair { x * w1.conj() } else { ZERO };
             // V = Y_r + i·Y_{r+1}, with V[−k] = conj Y_r[k] + i·conj Y_{r+1}[k], conjugated.
-            buf[k] = (y0 + y1 * Complex::i()).conj();
+            buf[k] += (y0 + y1 * Complex::i()).conj();
             if k > 0 {
-                buf[m - k] = y0 + y1 * Complex::new(0.0, -1.0);
+                buf[m - k] += y0 + y1 * Complex::new(0.0, -1.0);
             }
         }
         fft.process_with_scratch(&mut buf, &mut scratch);
-        for (j, z) in buf.iter().enumerate() {
-            let i = j * d + r;
-            emit(i, z.re * scale);
-            if pair {
-                emit(i + 1, -z.im * scale);
-            }
+        out.phase(r, d, buf.iter().map(|z| z.re * scale));
+        if pair {
+            out.phase(r + 1, d, buf.iter().map(|z| -z.im * scale));
+        }
+    }
+}
+
+/// What receives the low part of a split ([`low_part`]).
+trait Phases {
+    /// The low part at samples `r`, `r + d`, `r + 2d`, … (each sample in exactly one call).
+    fn phase(&mut self, r: usize, d: usize, low: impl Iterator<Item = f64>);
+}
+
+/// The low part itself.
+impl Phases for [f64] {
+    fn phase(&mut self, r: usize, d: usize, low: impl Iterator<Item = f64>) {
+        self.iter_mut().skip(r).step_by(d).zip(low).for_each(|(s, v)| *s = v);
+    }
+}
+
+/// The high part `a − low` as [`Parts`] keeps it: in `f32`, in multiples of `unit`, with the
+/// rounding shaped away from low frequencies. Rounded independently, the errors of the samples
+/// would add up in the tables' displacements, which integrate the reference twice (and the high
+/// part has no low frequencies of its own to hide them: `relative.u` moved by 2·10⁻⁶ of its
+/// size). Each phase is rounded in order with its last two errors fed back, so the error of
+/// the stored series is `e_k − 2·e_{k−1} + e_{k−2}` along the phase: its double sum is the last
+/// error, and the displacements carry no accumulated rounding.
+struct HighPart<'a> {
+    a: &'a [f64],
+    high: &'a mut [f32],
+    unit: f64,
+}
+
+impl Phases for HighPart<'_> {
+    fn phase(&mut self, r: usize, d: usize, low: impl Iterator<Item = f64>) {
+        let (mut e1, mut e2) = (0.0, 0.0);
+        for (i, low) in (r..).step_by(d).zip(low) {
+            let v = (self.a[i] - low) / self.unit - 2.0 * e1 + e2;
+            let q = v as f32;
+            (e2, e1) = (e1, f64::from(q) - v);
+            self.high[i] = q;
         }
     }
 }
@@ -372,9 +406,10 @@ mod tests {
 
     /// The split equals the definition evaluated directly (a DFT, the bins at or below `f_split`
     /// for the low part and the rest for the high part, an inverse DFT of each) whatever the
-    /// phases: one-point phases (n = 2, 3, 8), an odd number of them (301 = 7·43, 999 = 9·111),
-    /// two (998), ten (1000), a single one (997 is prime; and a 200 Hz split, whose band only
-    /// the whole record exceeds), and a split with every bin low (250 Hz, the Nyquist frequency).
+    /// phases: one-point phases (n = 2, 3, 8), an odd number of them (301 = 7·43, and 25 of 40
+    /// points for 1000 and 27 of 37 for 999, where the band folds onto itself), two (998), a
+    /// single one (997 is prime; and a 200 Hz split, whose band only the whole record exceeds),
+    /// and a split with every bin low (250 Hz, the Nyquist frequency).
     #[test]
     fn split_is_the_direct_definition_for_odd_and_even_lengths() {
         let dt = 0.002;
@@ -405,7 +440,10 @@ mod tests {
 
     /// The parts an FMU keeps are the reference's split with the high part rounded to `f32`
     /// (relative to the power of two at the record's peak, so also for records far outside the
-    /// range of `f32`), and still add up to the record.
+    /// range of `f32`), still adding up to the record, and with the rounding shaped: its double
+    /// sum over the record (what a displacement sees) stays within `D²` roundings (`D` = 27
+    /// phases of 37 samples here; 77 is seen), where independent roundings add up as a random
+    /// walk (to 1154 here).
     #[test]
     fn parts_are_the_reference_split_in_single_precision() {
         for size in [1.0, 1e300, 1e-300] {
@@ -415,13 +453,22 @@ mod tests {
             let r = Reference::from_record(&record, &p).unwrap();
             let parts = Parts::from_record(record, &p).unwrap();
             let peak = r.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let high_peak = r.high.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let rounding = 2f64.powi(-24) * high_peak;
             assert_eq!((parts.len(), parts.dt(), parts.duration()), (r.a.len(), r.dt, r.duration()));
+            let (mut sum, mut double_sum, mut worst) = (0.0f64, 0.0f64, 0.0f64);
             for k in 0..r.a.len() {
                 let (low, high) = parts.get(k).unwrap();
-                assert!((high - r.high[k]).abs() <= 2f64.powi(-24) * peak, "{size}: {high} vs {}", r.high[k]);
-                assert!((low - r.low[k]).abs() <= 2f64.powi(-23) * peak, "{size}: {low} vs {}", r.low[k]);
+                // e_k − 2·e_{k−D} + e_{k−2D}: four roundings at most.
+                assert!((high - r.high[k]).abs() <= 4.01 * rounding, "{size}: {high} vs {}", r.high[k]);
+                assert!((low - r.low[k]).abs() <= 4.01 * rounding + 1e-15 * peak, "{size}: {low} vs {}", r.low[k]);
                 assert!((low + high - r.a[k]).abs() <= 1e-15 * peak, "{size}");
+                sum += high - r.high[k];
+                double_sum += sum;
+                worst = worst.max(double_sum.abs() / rounding);
             }
+            println!("{size:e}: double sum of the rounding up to {worst:.1} roundings");
+            assert!(worst <= 300.0, "{size:e}: {worst}");
             assert_eq!(parts.get(r.a.len()), None);
         }
     }

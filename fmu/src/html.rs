@@ -77,7 +77,12 @@ low-frequency motion; a short-stroke upper table on an isolation layer adds the 
 Each table has a linearised electrohydraulic servo system (servo valve, actuator) and a three-variable
 controller (signal generator, feedforward, feedback) whose gains are designed by pole placement when
 initialisation ends. The reference is split by FFT at <code>signal.f_split</code> (record mode) or by a
-causal 4th-order Butterworth low-pass (streaming mode, <code>signal.source = input</code>).</p>
+causal 4th-order Butterworth low-pass (streaming mode, <code>signal.source = input</code>). In record mode
+the instance keeps the scaled record and its high part in single precision (12 bytes per sample, 12 MiB
+for 2<sup>20</sup> samples); the low part is the record minus the high part, so the two add up to the
+record. The rounding is shaped (each sample's error fed back) so that it does not accumulate in the
+displacements, which integrate the reference twice: against the exact model, displacements differ by
+&lt; 10<sup>−9</sup> and accelerations, flows and currents by &lt; 10<sup>−7</sup> of their size (relative L2, Taft).</p>
 <p>Default excitation: {excitation}, scaled to <code>signal.pga</code> = {pga} m/s² and compressed
 <code>signal.compression</code> = {c} times.</p>
 <h2>Coupling</h2>
