@@ -295,7 +295,7 @@ impl Simulation {
         let t_end = self.t + h;
         loop {
             let (end, last) = self.next_boundary(t_end);
-            self.segment(end);
+            self.segment(end, h);
             if last {
                 break;
             }
@@ -322,8 +322,14 @@ impl Simulation {
         }
     }
 
-    fn segment(&mut self, t_end: f64) {
-        let h = quantize(t_end - self.t);
+    /// Integrates up to `t_end`, a piece of a step of `requested` seconds. A piece that is the
+    /// whole step up to the round-off of `t_end − t` (a few ulp of `t`, which grow with `t`)
+    /// is integrated over the requested length itself, so that a run of equal steps uses one
+    /// discretisation however long it is (it took three for a 10 s run of 1 ms steps).
+    fn segment(&mut self, t_end: f64, requested: f64) {
+        let piece = t_end - self.t;
+        let roundoff = 8.0 * f64::EPSILON * t_end.abs();
+        let h = quantize(if (piece - requested).abs() <= roundoff { requested } else { piece });
         let idx = match self.cache.iter().position(|d| d.h == h) {
             Some(i) => i,
             None => {
@@ -440,7 +446,8 @@ mod tests {
 
     /// Summing `t += h` drifts off the sample grid by more than `BOUNDARY_SNAP·dt` after ~3·10⁵
     /// samples; steps that end at a sample time must end exactly on it, or every later step cuts
-    /// a round-off sliver (and computes new matrix exponentials).
+    /// a round-off sliver (and computes new matrix exponentials). And equal steps share one
+    /// discretisation however far `t` grows (the round-off of `t_end − t` grows with it).
     #[test]
     fn long_runs_stay_on_the_sample_grid() {
         let p = Params::default();
@@ -458,7 +465,7 @@ mod tests {
                 exponentials += usize::from(sim.cache.last().map(|c| c.h) != before);
             }
             assert_eq!(sim.time(), n as f64 * dt, "h = {h}");
-            assert!(exponentials < 50, "h = {h}: {exponentials} discretisations");
+            assert_eq!(exponentials, 1, "h = {h}: {exponentials} discretisations");
         }
     }
 
