@@ -79,9 +79,10 @@ impl Reference {
 /// The reference as an FMU instance keeps it: the scaled record `a` and its high part in
 /// single precision, 12 bytes per sample instead of the 16 of two `f64` parts (12 MiB at 2²⁰
 /// samples); the low part is `a − high`, so that the two still add up to `a` to round-off.
-/// The high part carries the record's rounding to `f32` (2⁻²⁴ ≈ 6·10⁻⁸ of its own size, below
-/// the 7 digits of a PEER record), and the low part the same absolute error; the split itself
-/// is computed in `f64` ([`low_part`]).
+/// The split is computed in `f64` ([`low_part`]) and only the stored high part is rounded, with
+/// the errors shaped so that they do not add up in the displacements ([`HighPart`]): each part
+/// is off by at most four roundings (2⁻²² ≈ 2.4·10⁻⁷ of the high part's peak, below the 7
+/// digits of a PEER record).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parts {
     dt: f64,
@@ -232,8 +233,9 @@ fn divisor_at_least(n: usize, at_least: usize) -> usize {
 /// transforms of `M` points each way plus `2·D·K` products, about that of whole transforms for
 /// `M > K`; the memory is an `M`-point buffer, its scratch and plan and the `K` low bins, where a
 /// whole transform needs a spectrum and a plan of the record's size. `M` is the smallest divisor
-/// of `n` above `K` (for a 2²⁰-sample record at 2 ms, `K` = 31 457 and `M` = 2¹⁵: 2 MiB in all,
-/// instead of 16); a record whose length has none (a prime) is transformed whole.
+/// of `n` above `K` (for a 2²⁰-sample record at 2 ms, `K` = 31 457 and `M` = 2¹⁵: 2 MiB in
+/// all, where a whole transform takes tens); a record whose length has no divisor between `K`
+/// and `n` (a prime) is transformed whole.
 fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) {
     let n = a.len();
     let edge = edge(f_split);

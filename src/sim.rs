@@ -53,7 +53,9 @@ const CACHE_SIZE: usize = 8;
 /// The record samples a simulation reads (MODEL.md §4 step 5), shared with the caller.
 #[derive(Clone, Debug)]
 enum Samples {
+    /// Exact `f64` parts (the Rust API's).
     Reference(Arc<Reference>),
+    /// The record and its high part in `f32` (an FMU instance's).
     Parts(Arc<Parts>),
 }
 
