@@ -89,8 +89,9 @@ impl std::error::Error for RecordError {}
 /// `None` or agree with the file's spacing; for AT2 files it is ignored (the header is
 /// authoritative).
 ///
-/// The file is read 64 KiB at a time and parsed line by line as it comes, so that only
-/// the samples are ever held (8 MiB for 2²⁰ samples, where the text of the file is twice that).
+/// The file is read 64 KiB at a time and parsed line by line as it comes, so that the samples
+/// and the current line are held, not the file's text (twice the samples' size for 2²⁰ samples
+/// of a PEER file).
 pub fn read_record(path: &Path, dt: Option<f64>) -> Result<Record, RecordError> {
     let name = path.display().to_string();
     let err = |message: String| RecordError::new(&name, None, message);
@@ -176,6 +177,17 @@ enum Format {
     Undecided { at2_by_name: bool, dt: Option<f64>, size: usize, first: Vec<String> },
     At2(At2),
     Columns(Columns),
+}
+
+impl Format {
+    /// Line `lineno` to the decided format's parser.
+    fn line(&mut self, lineno: usize, text: &str) -> Result<(), Failure> {
+        match self {
+            Format::At2(p) => p.line(lineno, text),
+            Format::Columns(p) => p.line(lineno, text),
+            Format::Undecided { .. } => unreachable!("lines are kept until the format is decided"),
+        }
+    }
 }
 
 /// The line-by-line parse of a record file, whichever the format: the lines are decoded (UTF-8,
@@ -265,18 +277,11 @@ impl<'a> Parser<'a> {
                 false => Err(self.error(failure.clone())),
             };
         }
-        let lineno = self.lines;
-        let result = match &mut self.format {
-            Format::Undecided { first, .. } => {
-                first.push(text.to_string());
-                if first.len() == 4 {
-                    return self.decide();
-                }
-                Ok(())
-            }
-            Format::At2(p) => p.line(lineno, text),
-            Format::Columns(p) => p.line(lineno, text),
-        };
+        if let Format::Undecided { first, .. } = &mut self.format {
+            first.push(text.to_string());
+            return if first.len() == 4 { self.decide() } else { Ok(()) };
+        }
+        let result = self.format.line(self.lines, text);
         self.fail(result)
     }
 
@@ -290,11 +295,7 @@ impl<'a> Parser<'a> {
             false => Format::Columns(Columns::new(*dt).map_err(|m| self.error((None, m)))?),
         };
         for (i, text) in first.iter().enumerate() {
-            let result = match &mut self.format {
-                Format::At2(p) => p.line(i + 1, text),
-                Format::Columns(p) => p.line(i + 1, text),
-                Format::Undecided { .. } => unreachable!("decided above"),
-            };
+            let result = self.format.line(i + 1, text);
             self.fail(result)?;
         }
         Ok(())

@@ -101,8 +101,13 @@ impl Parts {
     pub fn from_record(record: Record, p: &SignalParams) -> Result<Self, SignalError> {
         let (dt, a) = table_samples(record, p)?;
         let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        // The power of two at or below the peak (exact to divide by); 1 for a subnormal peak.
-        let unit = if peak.is_normal() { f64::from_bits(peak.to_bits() & 0x7ff0_0000_0000_0000) } else { 1.0 };
+        // The power of two at or below the peak (exact to divide by): the peak's leading bit
+        // alone (the implicit one of a normal number, the highest mantissa bit of a subnormal).
+        let unit = match peak.to_bits() {
+            0 => 1.0,
+            bits if peak.is_normal() => f64::from_bits(bits & 0x7ff0_0000_0000_0000),
+            bits => f64::from_bits(1 << (63 - bits.leading_zeros())),
+        };
         let mut high = vec![0.0f32; a.len()];
         low_part(&a, dt, p.f_split, &mut HighPart { a: &a, high: &mut high, unit });
         Ok(Parts { dt, a, high, unit })
@@ -234,8 +239,9 @@ fn divisor_at_least(n: usize, at_least: usize) -> usize {
 /// `M > K`; the memory is an `M`-point buffer, its scratch and plan and the `K` low bins, where a
 /// whole transform needs a spectrum and a plan of the record's size. `M` is the smallest divisor
 /// of `n` above `K` (for a 2²⁰-sample record at 2 ms, `K` = 31 457 and `M` = 2¹⁵: 2 MiB in
-/// all, where a whole transform takes tens); a record whose length has no divisor between `K`
-/// and `n` (a prime) is transformed whole.
+/// all, where a whole transform takes tens). The memory is thus small when `n` has a divisor
+/// not far above `K`, as record lengths mostly do; a prime length is transformed whole, and
+/// `n = 2·p` for a prime `p` in two phases of `p` points.
 fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) {
     let n = a.len();
     let edge = edge(f_split);
@@ -253,9 +259,9 @@ fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) 
     let roots = &Roots::new(n);
     // Phases `r` and `r + 1` (none past the last), and `w^{kr}`, `w^{k(r+1)}` for k = 0 … K.
     let pairs = (0..d).step_by(2).map(|r| (r, r + 1 < d));
-    let powers = |r: usize, k_max: usize| {
+    let powers = |r: usize, bins: usize| {
         let (mut j0, mut j1) = (0, 0);
-        (0..=k_max).map(move |_| {
+        (0..bins).map(move |_| {
             let w = (roots.get(j0), roots.get(j1));
             (j0, j1) = (wrap(j0 + r, n), wrap(j1 + r + 1, n));
             w
@@ -267,7 +273,7 @@ fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) 
             *z = Complex::new(a[i], if pair { a[i + 1] } else { 0.0 });
         }
         fft.process_with_scratch(&mut buf, &mut scratch);
-        for (k, (x, (w0, w1))) in bins.iter_mut().zip(powers(r, k_max)).enumerate() {
+        for (k, (x, (w0, w1))) in bins.iter_mut().zip(powers(r, k_max + 1)).enumerate() {
             // Z[k] = A_r[k] + i·A_{r+1}[k] and conj Z[−k] = A_r[k] − i·A_{r+1}[k].
             let (z, zc) = (buf[k], buf[(m - k) % m].conj());
             let (even, odd) = ((z + zc) * 0.5, (z - zc) * Complex::new(0.0, -0.5));
@@ -277,7 +283,7 @@ fn low_part(a: &[f64], dt: f64, f_split: f64, out: &mut (impl Phases + ?Sized)) 
     let scale = 1.0 / n as f64;
     for (r, pair) in pairs {
         buf.fill(ZERO);
-        for (k, (x, (w0, w1))) in bins.iter().zip(powers(r, k_max)).enumerate() {
+        for (k, (x, (w0, w1))) in bins.iter().zip(powers(r, k_max + 1)).enumerate() {
             let y0 = x * w0.conj();
             let y1 = if pair { x * w1.conj() } else { ZERO };
             // V = Y_r + i·Y_{r+1}, with V[−k] = conj Y_r[k] + i·conj Y_{r+1}[k], conjugated.
@@ -312,8 +318,10 @@ impl Phases for [f64] {
 /// would add up in the tables' displacements, which integrate the reference twice (and the high
 /// part has no low frequencies of its own to hide them: `relative.u` moved by 2·10⁻⁶ of its
 /// size). Each phase is rounded in order with its last two errors fed back, so the error of
-/// the stored series is `e_k − 2·e_{k−1} + e_{k−2}` along the phase: its double sum is the last
-/// error, and the displacements carry no accumulated rounding.
+/// the stored series is `e_k − 2·e_{k−1} + e_{k−2}` along the phase: its double sum along the
+/// phase is the last error, and in time order at most `D²` roundings (`D` phases: 5 for Taft,
+/// 32 for power-of-two lengths at the default split; more for very low split frequencies, up
+/// to no shaping at all when only the mean is low, `M = 1`).
 struct HighPart<'a> {
     a: &'a [f64],
     high: &'a mut [f32],
@@ -342,7 +350,7 @@ fn wrap(j: usize, n: usize) -> usize {
 }
 
 /// `w^j = e^{−2πij/n}` for `j < n` as the product of a coarse and a fine table entry (about
-/// `2·√n` entries rather than `n`: 16 KiB instead of 16 MiB at 2²⁰ samples; within 2 ulp of
+/// `2·√n` entries rather than `n`: 40 KiB instead of 16 MiB at 2²⁰ samples; within 2 ulp of
 /// `sin_cos`).
 struct Roots {
     bits: u32,
@@ -370,8 +378,8 @@ impl Roots {
 
 /// Longest transform whose plan the split leaves in the per-thread planner of `crate::fft` for
 /// reuse. A plan takes about 16 bytes per point (its twiddles); the split's transforms are one
-/// phase long ([`low_part`]: 2¹⁶ points for a 2²⁰-sample record at 2 ms), or the whole record
-/// when its length has no divisor above the band. Kept for every length a thread ever saw, the
+/// phase long ([`low_part`]: 2¹⁵ points for a 2²⁰-sample record at 2 ms), or up to the whole
+/// record when its length has no divisor just above the band. Kept for every length a thread ever saw, the
 /// plan of a 2²⁰-point transform would pin 16 MiB for the life of the process. Planning costs
 /// about one transform; up to this length the plans take at most 1 MiB and are kept (Bluestein
 /// plans of awkward lengths cost more to make than to run).
@@ -442,13 +450,13 @@ mod tests {
 
     /// The parts an FMU keeps are the reference's split with the high part rounded to `f32`
     /// (relative to the power of two at the record's peak, so also for records far outside the
-    /// range of `f32`), still adding up to the record, and with the rounding shaped: its double
+    /// range of `f32`, subnormal ones included), still adding up to the record, and with the rounding shaped: its double
     /// sum over the record (what a displacement sees) stays within `D²` roundings (`D` = 27
     /// phases of 37 samples here; 77 is seen), where independent roundings add up as a random
     /// walk (to 1154 here).
     #[test]
     fn parts_are_the_reference_split_in_single_precision() {
-        for size in [1.0, 1e300, 1e-300] {
+        for size in [1.0, 1e300, 1e-300, 1e-310] {
             let accel = (0..999).map(|k| size * (((k * 7919) % 113) as f64 / 50.0 - 1.0)).collect();
             let record = Record { dt: 0.01, accel, name: "test".into() };
             let p = SignalParams { pga: 0.0, ..SignalParams::default() };
@@ -456,7 +464,8 @@ mod tests {
             let parts = Parts::from_record(record, &p).unwrap();
             let peak = r.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let high_peak = r.high.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let rounding = 2f64.powi(-24) * high_peak;
+            // Subnormal records: the arithmetic's own absolute resolution on top.
+            let rounding = 2f64.powi(-24) * high_peak + 4.0 * f64::from_bits(1);
             assert_eq!((parts.len(), parts.dt(), parts.duration()), (r.a.len(), r.dt, r.duration()));
             let (mut sum, mut double_sum, mut worst) = (0.0f64, 0.0f64, 0.0f64);
             for k in 0..r.a.len() {
@@ -464,7 +473,7 @@ mod tests {
                 // e_k − 2·e_{k−D} + e_{k−2D}: four roundings at most.
                 assert!((high - r.high[k]).abs() <= 4.01 * rounding, "{size}: {high} vs {}", r.high[k]);
                 assert!((low - r.low[k]).abs() <= 4.01 * rounding + 1e-15 * peak, "{size}: {low} vs {}", r.low[k]);
-                assert!((low + high - r.a[k]).abs() <= 1e-15 * peak, "{size}");
+                assert!((low + high - r.a[k]).abs() <= 1e-15 * peak + f64::from_bits(1), "{size}");
                 sum += high - r.high[k];
                 double_sum += sum;
                 worst = worst.max(double_sum.abs() / rounding);

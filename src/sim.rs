@@ -297,7 +297,7 @@ impl Simulation {
         let t_end = self.t + h;
         loop {
             let (end, last) = self.next_boundary(t_end);
-            self.segment(end, h);
+            self.segment(end, last.then_some(h));
             if last {
                 break;
             }
@@ -324,14 +324,18 @@ impl Simulation {
         }
     }
 
-    /// Integrates up to `t_end`, a piece of a step of `requested` seconds. A piece that is the
-    /// whole step up to the round-off of `t_end − t` (a few ulp of `t`, which grow with `t`)
-    /// is integrated over the requested length itself, so that a run of equal steps uses one
-    /// discretisation however long it is (it took three for a 10 s run of 1 ms steps).
-    fn segment(&mut self, t_end: f64, requested: f64) {
+    /// Integrates up to `t_end`; `requested` is the step's length when this is its last piece.
+    /// A last piece that is the whole step up to the round-off of `t_end − t` (a few ulp of `t`,
+    /// which grow with `t`) is integrated over the requested length itself, so that a run of
+    /// equal steps uses one discretisation however long it is (it took three for a 10 s run of
+    /// 1 ms steps).
+    fn segment(&mut self, t_end: f64, requested: Option<f64>) {
         let piece = t_end - self.t;
         let roundoff = 8.0 * f64::EPSILON * t_end.abs();
-        let h = quantize(if (piece - requested).abs() <= roundoff { requested } else { piece });
+        let h = quantize(match requested {
+            Some(h) if (piece - h).abs() <= roundoff => h,
+            _ => piece,
+        });
         let idx = match self.cache.iter().position(|d| d.h == h) {
             Some(i) => i,
             None => {

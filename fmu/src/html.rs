@@ -80,9 +80,9 @@ initialisation ends. The reference is split by FFT at <code>signal.f_split</code
 causal 4th-order Butterworth low-pass (streaming mode, <code>signal.source = input</code>). In record mode
 the instance keeps the scaled record and its high part in single precision (12 bytes per sample, 12 MiB
 for 2<sup>20</sup> samples); the low part is the record minus the high part, so the two add up to the
-record. The rounding is shaped (each sample's error fed back) so that it does not accumulate in the
-displacements, which integrate the reference twice: against the exact model, displacements differ by
-&lt; 10<sup>−9</sup> and accelerations, flows and currents by &lt; 10<sup>−7</sup> of their size (relative L2, Taft).</p>
+record. The rounding is shaped (the last two errors fed back along the record) so that it does not
+accumulate in the displacements, which integrate the reference twice: against the exact model, outputs
+differ by &lt; 10<sup>−7</sup> of their size (relative L2, Taft; table displacements &lt; 10<sup>−9</sup>).</p>
 <p>Default excitation: {excitation}, scaled to <code>signal.pga</code> = {pga} m/s² and compressed
 <code>signal.compression</code> = {c} times.</p>
 <h2>Coupling</h2>
