@@ -243,9 +243,8 @@ impl<'a> Parser<'a> {
         if !rest.is_empty() {
             self.line(&String::from_utf8_lossy(rest))?;
         }
-        if matches!(self.format, Format::Undecided { .. }) {
-            self.decide()?;
-        }
+        // A file of fewer than 4 lines is decided here (`decide` leaves a decided one alone).
+        self.decide()?;
         if self.blank {
             return Err(self.error((None, "file is empty".into())));
         }
