@@ -56,6 +56,8 @@ RESERVED = {
 }
 BASE_COLUMNS = ("run", "record", "sweep_variant")
 I32 = (-2**31, 2**31 - 1)
+MAX_BATCH = 16
+BATCHES_PER_WORKER = 8
 
 
 class SpecError(Exception):
@@ -553,10 +555,16 @@ def task(spec: Spec, run: Run, digest: Optional[str]) -> dict:
     }
 
 
-def error_row(spec: Spec, run: Run, e: BaseException) -> dict:
-    row = spec.base_row(run)
-    row["status"], row["message"] = "error", f"{type(e).__name__}: {e}"
-    return row
+def batches(todo: list, workers: int) -> list:
+    """`todo` in batches of runs of one record each, a task per batch: the client and the scheduler
+    spend a few ms of CPU per task, as much as a short run, so a task of one run would let them
+    bound the speed-up of a machine's workers. Eight batches per worker or more keep the load
+    balanced and the work a killed worker takes with it small."""
+    size = max(1, min(MAX_BATCH, math.ceil(len(todo) / (BATCHES_PER_WORKER * max(1, workers)))))
+    by_record = {}
+    for run in todo:
+        by_record.setdefault(run.record.path, []).append(run)
+    return [runs[i:i + size] for runs in by_record.values() for i in range(0, len(runs), size)]
 
 
 def execute(client, spec: Spec, todo: list, fmu: Path, dlst: Path, journal, progress: bool) -> tuple:
@@ -574,26 +582,30 @@ def execute(client, spec: Spec, todo: list, fmu: Path, dlst: Path, journal, prog
     # holding them dies the scheduler makes them again (scattered data would be lost with it).
     records = {p: client.submit(sweep_worker.record_bytes, b, key=f"dlst-record-{d}", pure=False)
                for p, (b, d) in data.items()}
-    keys, tasks, inputs = [], [], []
-    for run in todo:
-        p = run.record.path
-        keys.append("dlst-run-" + hashlib.sha256(run.key.encode()).hexdigest()[:24])
-        tasks.append(task(spec, run, data[p][1] if p is not None else None))
-        inputs.append(records.get(p))
-    futures = dict(zip(client.map(sweep_worker.run, tasks, inputs, key=keys, pure=False), todo))
+    futures = {}
+    for batch in batches(todo, len(client.scheduler_info()["workers"])):
+        p = batch[0].record.path
+        digest = data[p][1] if p is not None else None
+        key = "dlst-run-" + hashlib.sha256("\n".join(r.key for r in batch).encode()).hexdigest()[:24]
+        f = client.submit(sweep_worker.run_batch, [task(spec, r, digest) for r in batch], records.get(p),
+                          key=key, pure=False)
+        futures[f] = batch
     setup = time.perf_counter() - started
     rows = []
     with tqdm(total=len(todo), unit="run", disable=None if progress else True, file=sys.stderr) as bar:
         # Results are fetched in the background, in batches; an error arrives as the exception.
         for f, result in as_completed(futures, with_results=True, raise_errors=False):
-            run = futures.pop(f)
-            # A run that fails is a row, never the end of the sweep; a failed task's result is
-            # (type, exception, traceback).
-            row = result if f.status == "finished" else error_row(spec, run, result[1])
-            journal.write(json.dumps(row) + "\n")
+            batch = futures.pop(f)
+            # A run that fails is a row, never the end of the sweep: the worker makes its row, and a
+            # batch whose task failed as a whole (a failed task's result is (type, exception,
+            # traceback)) is a row per run.
+            got = result if f.status == "finished" else [sweep_worker.error_row(spec.base_row(r), result[1])
+                                                      for r in batch]
+            for row in got:
+                journal.write(json.dumps(row) + "\n")
+                rows.append(row)
             journal.flush()
-            rows.append(row)
-            bar.update()
+            bar.update(len(got))
             f.release()
     return rows, setup
 

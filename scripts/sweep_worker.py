@@ -324,6 +324,25 @@ def run(task: dict, record: bytes = None) -> dict:
     return row
 
 
+def run_batch(tasks: list, record: bytes = None) -> list:
+    """`run` of each task (runs of one record): the rows, in order. A run that raises is a row with
+    its error, so one run never takes the others of its batch with it."""
+    rows = []
+    for t in tasks:
+        try:
+            rows.append(run(t, record))
+        except Exception as e:  # noqa: BLE001 - any failure of one run is that run's row
+            rows.append(error_row(t["base"], e))
+    return rows
+
+
+def error_row(base: dict, e: BaseException) -> dict:
+    """The row of a run that failed with `e`: its base row, status error and the exception."""
+    row = dict(base)
+    row["status"], row["message"] = "error", f"{type(e).__name__}: {e}"
+    return row
+
+
 def refusal(inst: Instance, values: list):
     """The first of `values` (name, typed value) that a reset instance refuses: (name, message), or None."""
     inst.reset()
