@@ -560,7 +560,7 @@ def batches(todo: list, workers: int) -> list:
     spend a few ms of CPU per task, as much as a short run, so a task of one run would let them
     bound the speed-up of a machine's workers. Eight batches per worker or more keep the load
     balanced and the work a killed worker takes with it small."""
-    size = max(1, min(MAX_BATCH, math.ceil(len(todo) / (BATCHES_PER_WORKER * max(1, workers)))))
+    size = max(1, min(MAX_BATCH, len(todo) // (BATCHES_PER_WORKER * max(1, workers))))
     by_record = {}
     for run in todo:
         by_record.setdefault(run.record.path, []).append(run)

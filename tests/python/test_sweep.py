@@ -270,6 +270,17 @@ m2 = 40000.0
         assert_same_metrics(got, want, FMU_VS_CLI)
 
 
+def test_batches_hold_each_run_once_and_one_record_each():
+    records = [sweep.Record("a", Path("a.AT2")), sweep.Record("b", Path("b.AT2")), sweep.Record("builtin:0", None, 0)]
+    todo = [sweep.Run(f"{r.label}-{i}", r, "base", ()) for i in range(45) for r in records]
+    for workers in (1, 2, 7):
+        got = sweep.batches(todo, workers)
+        assert sorted(r.key for b in got for r in b) == sorted(r.key for r in todo), "every run once"
+        assert all(len({r.record for r in b}) == 1 for b in got), "one record per batch"
+        assert max(len(b) for b in got) <= sweep.MAX_BATCH
+        assert len(got) >= min(len(todo), sweep.BATCHES_PER_WORKER * workers), "work for every worker"
+
+
 def test_a_run_whose_task_raises_is_a_row(fmu, cluster, tmp_path):
     spec = tmp_path / "raises.toml"
     spec.write_text("stop_time = 0.1\n[records]\nseeds = [0, 1]\n")
