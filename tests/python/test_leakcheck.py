@@ -17,6 +17,7 @@ from conftest import REPO, is_ci
 CYCLES = 1000  # what the issue asks for
 
 
+@pytest.mark.slow  # valgrind: 1000 cycles take minutes, not for the quick tier
 def test_leakcheck(fmu):
     if shutil.which("valgrind") is None:
         if is_ci():
