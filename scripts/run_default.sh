@@ -15,7 +15,7 @@ if ! .venv/bin/python -c "import fmpy, numpy, matplotlib" 2>/dev/null; then
   bash scripts/debian.sh python3-venv
   bash scripts/venv.sh fmpy numpy matplotlib
 fi
-sources=(Cargo.toml Cargo.lock build.rs src fmu/src fmu/Cargo.toml modelDescription/src modelDescription/Cargo.toml)
+sources=(Cargo.toml Cargo.lock src fmu/src fmu/Cargo.toml modelDescription/src modelDescription/Cargo.toml)
 if [ ! -f "$fmu" ] || [ -n "$(find "${sources[@]}" -newer "$fmu" -print -quit)" ]; then
   cargo run --release -p dlst-fmu -- --out "$fmu"
 fi

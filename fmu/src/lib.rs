@@ -26,8 +26,15 @@ pub fn workspace_root() -> PathBuf {
 pub const TARGET: &str = "x86_64-unknown-linux-gnu";
 pub const GLIBC: &str = "2.17";
 
+/// Linker flags of the FMU binary. `-z nodelete`: the library keeps one-time allocations in
+/// statics (the variable table, the GUID, every `OnceLock`, std's own) that nothing frees; if
+/// `dlclose` unmapped it, each load → unload cycle of an importer would leak them (found by
+/// `scripts/leakcheck.sh`, docs/RELIABILITY.md). With it the next `dlopen` reuses the mapping.
+const LINK_ARGS: [&str; 2] = ["-C", "link-arg=-Wl,-z,nodelete"];
+
 /// Builds the FMU binary and returns its path: with `cargo-zigbuild` for [`TARGET`] and
-/// [`GLIBC`] (`cargo zigbuild --release -p dlst --lib --target x86_64-unknown-linux-gnu.2.17`).
+/// [`GLIBC`] (`cargo-zigbuild rustc --release -p dlst --lib --crate-type cdylib --target
+/// x86_64-unknown-linux-gnu.2.17`; the manifest declares the library as an rlib only, see Cargo.toml).
 /// `cargo-zigbuild` and zig come from the project's venv (`scripts/requirements.txt`; its
 /// `bin` is put first on the `PATH`, where `cargo-zigbuild` finds `python3 -m ziglang`) or the
 /// `PATH`. Without them, a plain `cargo build` with a warning (that binary needs the build
@@ -44,7 +51,8 @@ pub fn build_cdylib() -> Result<PathBuf, String> {
     let (mut command, out_dir) = match zigbuild {
         Some(exe) => {
             let mut c = Command::new(exe);
-            c.args(["zigbuild", "--release", "-p", "dlst", "--lib", "--target", &format!("{TARGET}.{GLIBC}")]);
+            c.args(["rustc", "--release", "-p", "dlst", "--lib", "--crate-type", "cdylib"]);
+            c.args(["--target", &format!("{TARGET}.{GLIBC}")]);
             c.env("PATH", &path);
             (c, Path::new(TARGET).join("release"))
         }
@@ -59,10 +67,11 @@ pub fn build_cdylib() -> Result<PathBuf, String> {
                  this DLST.so needs the glibc of this machine, not {GLIBC}"
             );
             let mut c = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-            c.args(["build", "--release", "-p", "dlst", "--lib"]);
+            c.args(["rustc", "--release", "-p", "dlst", "--lib", "--crate-type", "cdylib"]);
             (c, PathBuf::from("release"))
         }
     };
+    command.arg("--").args(LINK_ARGS);
     let status = command.current_dir(&root).status().map_err(|e| format!("cannot run {command:?}: {e}"))?;
     if !status.success() {
         return Err(format!("the build of the FMU binary failed ({status}): {command:?}"));

@@ -21,16 +21,32 @@ def glibc_version(text: str) -> tuple:
     return tuple(int(x) for x in text.split("."))
 
 
-def test_binary_needs_glibc_2_17_at_most(fmu, tmp_path):
-    objdump = shutil.which("objdump")
-    if objdump is None:
+def objdump() -> str:
+    path = shutil.which("objdump")
+    if path is None:
         reason = "objdump not found (Debian package binutils, installed by scripts/setup.sh)"
         if is_ci():
             pytest.fail(reason)
         pytest.skip(reason)
+    return path
+
+
+def test_binary_is_linked_nodelete(fmu, tmp_path):
+    """`dlclose` must not unmap DLST.so (its statics would leak per load cycle, docs/RELIABILITY.md):
+    the packager links it with `-z nodelete`, which sets NODELETE in the dynamic section's FLAGS_1."""
     with zipfile.ZipFile(fmu) as z:
         so = z.extract(BINARY, tmp_path)
-    table = subprocess.run([objdump, "-T", so], capture_output=True, text=True, check=True).stdout
+    headers = subprocess.run([objdump(), "-p", so], capture_output=True, text=True, check=True).stdout
+    flags = re.search(r"^\s*FLAGS_1\s+(0x[0-9a-f]+)", headers, re.M)
+    assert flags, f"{BINARY} has no FLAGS_1 entry (not linked with -z nodelete):\n{headers[-2000:]}"
+    assert int(flags.group(1), 16) & 0x8, f"DF_1_NODELETE not set in FLAGS_1 {flags.group(1)}"
+
+
+def test_binary_needs_glibc_2_17_at_most(fmu, tmp_path):
+    objdump_path = objdump()
+    with zipfile.ZipFile(fmu) as z:
+        so = z.extract(BINARY, tmp_path)
+    table = subprocess.run([objdump_path, "-T", so], capture_output=True, text=True, check=True).stdout
     # One line per dynamic symbol, e.g. "0000… DF *UND*  0000… (GLIBC_2.34) pthread_key_create".
     needed = {}
     for line in table.splitlines():
