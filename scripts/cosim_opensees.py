@@ -19,28 +19,8 @@ Sign convention: +x is the actuator push direction for all quantities. `F_ext` =
 specimen on the table = storey-1 shear `V_1 = k_1·z_1 + c_1·z_1'` (z: floor displacement relative
 to the table). A rigid mass M gives `F_ext = −M·table.a`.
 
-Coupling schemes (`--scheme`):
-- explicit: each model steps once per communication step. `--order sequential` (default): the
-  table steps first with the force of the previous communication point held over the step (the
-  FMU holds inputs), then OpenSees steps with the table motion just computed. The only lag is the
-  force's: one step, a first-order error in h. `--order parallel`: both step from the other's
-  values at the start of the step (Jacobi, what libcosim's fixed-step algorithm does; a lag on
-  both sides, so about twice the error).
-- jacobian: explicit in the table's state (it steps once, with the force of the previous
-  communication point held), but the algebraic loop at the end of the step is solved: `table.a`
-  responds to `F_ext` at once (∂table.a/∂F_ext = 1/m2, from fmi2GetDirectionalDerivative), so the
-  force F with F = specimen(table.a held + ∂table.a/∂F_ext·(F − F held)) is found by stepping the
-  specimen alone (reverted, secant, exact after two steps for a linear frame) and set before the
-  table's outputs are read. That removes the instability of the explicit scheme for a specimen
-  heavier than m2 (the lagged force through the direct path), at one table step per step.
-- iterative: Gauss–Seidel within the step. The FMU state is saved (fmi2GetFMUstate) and OpenSees'
-  committed state is remembered; each iteration restores both, steps the table with the force
-  guess, steps OpenSees with the resulting table motion and compares the new base shear with the
-  guess, until |ΔF| <= rtol·(specimen weight). The FMU holds the mean of the forces at both ends
-  of the step (the best constant over the step: second order in h) and its outputs at the end are
-  read with the end force (`table.a` depends on `F_ext` directly). Aitken relaxation (default)
-  keeps the iteration convergent when the specimen's instantaneous mass exceeds m2, where plain
-  Gauss–Seidel would diverge; the iteration counts are reported.
+Coupling schemes (`--scheme` explicit, jacobian, iterative): see scripts/coupling.py, which this
+master, scripts/iterate_with_specimen.py and scripts/coupling_map.py share.
 
 OpenSees' revert. OpenSeesPy 3.7 has no revertToLastCommit command; `analyze` always commits. The
 iterative scheme therefore reverts with OpenSees' own commands: the committed nodal displacements,
@@ -54,21 +34,17 @@ Comparison: the specimen on (a) an ideal table that reproduces the target `ref.a
 the tables of `--layouts` (default both: (b) the DLST and (c) the EHST); printed as a table and plotted (`--png`).
 """
 import argparse
-import atexit
-import ctypes
 import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
-import fmpy
 import numpy as np
-from fmpy.fmi2 import FMU2Slave
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from coupling import SCHEMES, TableFMU, comm_times, couple, run_table_alone  # noqa: E402,F401 (re-exported)
 from dlst_metrics import nrmse  # noqa: E402
 from project import REPO, TAFT, motions_dir, start_values  # noqa: E402
 from specimen.frame import G, ShearFrame  # noqa: E402
@@ -86,105 +62,6 @@ def default_record() -> Optional[str]:
 
 def floats(text: str) -> tuple:
     return tuple(float(x) for x in text.split(","))
-
-
-def comm_times(stop: float, h: float) -> np.ndarray:
-    """Communication points k·h on a nanosecond grid, as libcosim computes them.
-
-    Both masters then pass bit-identical (t, h) pairs to the FMU, which makes their runs
-    comparable to round-off (the last bits of h vary, as in libcosim).
-    """
-    h_ns = round(h * 1e9)
-    n = int(round(stop * 1e9)) // h_ns
-    return np.arange(n + 1) * h_ns / 1e9
-
-
-# --------------------------------------------------------------------------- the table (FMU)
-
-_EXTRACTED = {}
-
-
-def _extracted(fmu: str):
-    """(model description, unzip directory) of an FMU, extracted once per process."""
-    key = os.path.abspath(fmu)
-    st = os.stat(key)
-    if _EXTRACTED.get(key, (None,))[0] != (st.st_mtime_ns, st.st_size):
-        md = fmpy.read_model_description(key)
-        unzipdir = fmpy.extract(key)
-        atexit.register(shutil.rmtree, unzipdir, ignore_errors=True)
-        _EXTRACTED[key] = ((st.st_mtime_ns, st.st_size), md, unzipdir)
-    return _EXTRACTED[key][1:]
-
-
-class TableFMU:
-    """DLST.fmu through fmpy's FMU2Slave: start values, steps, outputs, state save/restore."""
-
-    MOTION = ("table.u", "table.v", "table.a")
-
-    def __init__(self, fmu: str, start_values: dict, name: str = "dlst"):
-        self.md, unzipdir = _extracted(fmu)
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.slave.instantiate()
-        for key, value in start_values.items():
-            self.set(key, value)
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        self.slave.exitInitializationMode()
-        self.vr_f = [self.vars["F_ext"].valueReference]
-        self.vr_motion = [self.vars[n].valueReference for n in self.MOTION]
-        self.vr_ref = [self.vars["ref.a"].valueReference]
-        self._state = None
-
-    def set(self, name: str, value) -> None:
-        v = self.vars[name]
-        if v.type == "Real":
-            self.slave.setReal([v.valueReference], [float(value)])
-        elif v.type in ("Integer", "Enumeration"):
-            self.slave.setInteger([v.valueReference], [int(value)])
-        elif v.type == "Boolean":
-            self.slave.setBoolean([v.valueReference], [bool(value)])
-        else:
-            self.slave.setString([v.valueReference], [str(value)])
-
-    def real(self, name: str) -> float:
-        return self.slave.getReal([self.vars[name].valueReference])[0]
-
-    def step(self, t: float, h: float, force: float) -> None:
-        """One communication step with F_ext = force held over it."""
-        self.slave.setReal(self.vr_f, [force])
-        self.slave.doStep(t, h)
-
-    def motion(self, force: float) -> tuple:
-        """(table.u, table.v, table.a, ref.a) now, with F_ext = force (table.a feeds F_ext through)."""
-        self.slave.setReal(self.vr_f, [force])
-        return tuple(self.slave.getReal(self.vr_motion)) + (self.slave.getReal(self.vr_ref)[0],)
-
-    def feedthrough(self) -> float:
-        """∂table.a/∂F_ext now (fmi2GetDirectionalDerivative): 1/m2, or 1/(m1 + m2) for the EHST."""
-        return self.slave.getDirectionalDerivative(self.vr_motion[2:], self.vr_f, [1.0])[0]
-
-    def save(self) -> None:
-        """Save the FMU state (into the same buffer after the first time)."""
-        if self._state is None:
-            self._state = self.slave.getFMUstate()
-        else:
-            self.slave.fmi2GetFMUstate(self.slave.component, ctypes.byref(self._state))
-
-    def restore(self) -> None:
-        self.slave.setFMUstate(self._state)
-
-    def close(self) -> None:
-        """Free the instance; after an FMU error only free it (terminate is illegal then)."""
-        try:
-            if self._state is not None:
-                self.slave.freeFMUstate(self._state)
-            self.slave.terminate()
-        except Exception:  # noqa: BLE001 - the error that stopped the run is the one to report
-            pass
-        finally:
-            self.slave.freeInstance()
 
 
 # --------------------------------------------------------------------------- the specimen (OpenSees)
@@ -326,20 +203,6 @@ def _histories(n_points: int, n_floors: int) -> tuple:
     return tuple(np.zeros((n_points, n_floors)) for _ in range(3))
 
 
-def run_table_alone(fmu: str, start_values: dict, t: np.ndarray) -> dict:
-    """The FMU alone (F_ext = 0): table motion and target on the grid t."""
-    table = TableFMU(fmu, start_values, "bare")
-    try:
-        rows = [table.motion(0.0)]
-        for k in range(len(t) - 1):
-            table.step(t[k], t[k + 1] - t[k], 0.0)
-            rows.append(table.motion(0.0))
-    finally:
-        table.close()
-    rows = np.array(rows)
-    return {"t": t, "table.u": rows[:, 0], "table.v": rows[:, 1], "table.a": rows[:, 2], "ref.a": rows[:, 3]}
-
-
 def run_on_motion(frame: ShearFrame, t: np.ndarray, base_a: np.ndarray, label: str = "ideal table",
                   nonlinear: Optional[Steel01] = None, ref_a: Optional[np.ndarray] = None) -> Run:
     """The specimen alone in OpenSees, its base moved with the prescribed acceleration base_a(t).
@@ -360,32 +223,6 @@ def run_on_motion(frame: ShearFrame, t: np.ndarray, base_a: np.ndarray, label: s
                seconds=time.perf_counter() - start)
 
 
-SCHEMES = ("explicit", "jacobian", "iterative")
-
-
-def _solve_interface(spec, h: float, a_held: float, slope: float, f_held: float, tol: float, max_iter: int,
-                     t: float) -> tuple:
-    """The jacobian scheme's algebraic loop at the end of a step: the force F with
-    F = S(a_held + slope·(F − f_held)), S the specimen's base shear after a step to the base
-    acceleration given. The table's acceleration is affine in F_ext at one instant (slope =
-    ∂table.a/∂F_ext from the FMU), so the table is not stepped again; the specimen is (reverted
-    each time) in a secant iteration, exact after two evaluations for a linear specimen.
-    Returns (F, specimen steps)."""
-    spec.checkpoint()
-    force, previous = f_held, None
-    for it in range(1, max_iter + 1):
-        if it > 1:
-            spec.revert()
-        spec.step(h, a_held + slope * (force - f_held))
-        r = spec.base_force() - force
-        if abs(r) <= tol:
-            return spec.base_force(), it
-        step = r if previous is None or r == previous[1] else -r * (force - previous[0]) / (r - previous[1])
-        previous, force = (force, r), force + step
-    raise RuntimeError(f"jacobian coupling did not converge in {max_iter} specimen steps at t = {t:.6f} s "
-                       f"(|ΔF| = {abs(r):.3e} N, tolerance {tol:.3e} N)")
-
-
 def cosimulate(fmu: str, frame: ShearFrame, start_values: dict, t: np.ndarray, scheme: str = "iterative",
                order: str = "sequential", rtol: float = 1e-9, max_iter: int = 50, relaxation: str = "aitken",
                nonlinear: Optional[Steel01] = None, label: str = "", specimen=None) -> Run:
@@ -395,63 +232,20 @@ def cosimulate(fmu: str, frame: ShearFrame, start_values: dict, t: np.ndarray, s
     response, checkpoint, revert), e.g. an algebraic reference in the tests; default the frame
     in OpenSees. The rigid part of the specimen is the FMU's `m2` (pass it in start_values).
     """
-    if scheme not in SCHEMES or order not in ("sequential", "parallel"):
-        raise ValueError(f"unknown scheme {scheme!r} / order {order!r}")
     if scheme != "explicit" and nonlinear is not None:
         raise ValueError(f"the {scheme} scheme needs an OpenSees revert, which Steel01 storeys do not allow "
                          "(see the module doc): use --scheme explicit with --nonlinear")
     start = time.perf_counter()
     table = TableFMU(fmu, start_values, "dlst")
     spec = OpenSeesFrame(frame, nonlinear) if specimen is None else specimen
-    n_points = len(t)
-    drift, acc, shear = _histories(n_points, frame.n)
-    motion = np.zeros((n_points, 4))
-    iterations = np.zeros(n_points - 1, dtype=int)
+    drift, acc, shear = _histories(len(t), frame.n)
     tol = rtol * frame.total_mass * G
+
+    def observe(k: int) -> None:
+        drift[k], acc[k], shear[k] = spec.response()
+
     try:
-        f_n = f_prev = 0.0                 # base shear at t_n and t_{n−1}
-        motion[0] = table.motion(0.0)
-        drift[0], acc[0], shear[0] = spec.response()
-        for k in range(n_points - 1):
-            tk, h = t[k], t[k + 1] - t[k]
-            if scheme == "explicit":
-                a_start = motion[k, 2]
-                table.step(tk, h, f_n)
-                motion[k + 1] = table.motion(f_n)
-                spec.step(h, motion[k + 1, 2] if order == "sequential" else a_start)
-                f_new = spec.base_force()
-                iterations[k] = 1
-            elif scheme == "jacobian":
-                held = 1.5 * f_n - 0.5 * f_prev   # the force extrapolated to the middle of the step
-                table.step(tk, h, held)
-                a_held, slope = table.motion(held)[2], table.feedthrough()
-                f_new, iterations[k] = _solve_interface(spec, h, a_held, slope, held, tol, max_iter, tk)
-                motion[k + 1] = table.motion(f_new)
-            else:
-                table.save()
-                spec.checkpoint()
-                guess = 2.0 * f_n - f_prev   # linear predictor
-                omega, r_old = 1.0, None
-                for it in range(1, max_iter + 1):
-                    if it > 1:
-                        table.restore()
-                        spec.revert()
-                    table.step(tk, h, 0.5 * (f_n + guess))
-                    motion[k + 1] = table.motion(guess)
-                    spec.step(h, motion[k + 1, 2])
-                    f_new = spec.base_force()
-                    r = f_new - guess
-                    if abs(r) <= tol:
-                        break
-                    if relaxation == "aitken" and r_old is not None and r != r_old:
-                        omega = -omega * r_old / (r - r_old)
-                    guess, r_old = guess + omega * r, r
-                else:
-                    raise RuntimeError(f"iterative coupling did not converge in {max_iter} iterations at "
-                                       f"t = {tk:.6f} s (|ΔF| = {abs(r):.3e} N, tolerance {tol:.3e} N)")
-                iterations[k] = it
-            f_prev, f_n = f_n, f_new
-            drift[k + 1], acc[k + 1], shear[k + 1] = spec.response()
+        motion, iterations = couple(table, spec, t, scheme, order, tol, max_iter, relaxation, observe)
     finally:
         table.close()
     info = {"scheme": scheme, "order": {"explicit": order, "jacobian": "sequential"}.get(scheme, "gauss-seidel"),

@@ -111,6 +111,7 @@ class NewmarkFrame:
         self.acc = np.full(n, -float(a_b0))  # at rest: z'' = −a_b
         self.a_b = float(a_b0)
         self._h, self._keff_inv = None, None
+        self._saved = None
 
     def step(self, h: float, a_b: float) -> None:
         if h != self._h:
@@ -137,3 +138,15 @@ class NewmarkFrame:
     def floor_accelerations(self) -> np.ndarray:
         """Absolute floor accelerations z_i'' + a_b."""
         return self.acc + self.a_b
+
+    def response(self) -> tuple:
+        """(floor displacements relative to the table, absolute floor accelerations, storey shears),
+        as OpenSeesFrame.response gives them (the masters record either specimen the same way)."""
+        return list(self.z), list(self.floor_accelerations()), list(self.storey_shears())
+
+    def checkpoint(self) -> None:
+        """Remember the state, for the coupling schemes that step again (`revert`)."""
+        self._saved = (self.z, self.v, self.acc, self.a_b)  # step() makes new arrays: no copies needed
+
+    def revert(self) -> None:
+        self.z, self.v, self.acc, self.a_b = self._saved

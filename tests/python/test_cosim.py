@@ -16,6 +16,7 @@ import os
 import subprocess
 import sys
 
+import fmpy
 import numpy as np
 import pytest
 from scipy import signal
@@ -135,7 +136,7 @@ def test_jacobian_scheme_holds_a_heavy_rigid_specimen(fmu, taft_values):
     1 %, second order in the step. The reference keeps the isolation dashpot, which the FMU sizes
     from m2 (c = 2·ζ·sqrt(k·m2)), by scaling isolation.zeta."""
     mass = 12000.0
-    zeta = float(next(v.start for v in co.fmpy.read_model_description(str(fmu)).modelVariables
+    zeta = float(next(v.start for v in fmpy.read_model_description(str(fmu)).modelVariables
                       if v.name == "isolation.zeta"))
     same_controller = {**taft_values, "m2": M2 + mass, "upper.designMass": M2,
                        "isolation.zeta": zeta * np.sqrt(M2 / (M2 + mass))}
