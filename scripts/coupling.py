@@ -44,6 +44,8 @@ import fmpy
 import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
+from fmpy_callbacks import callbacks
+
 SCHEMES = ("explicit", "jacobian", "iterative")
 ORDERS = ("sequential", "parallel")
 
@@ -60,6 +62,7 @@ def comm_times(stop: float, h: float) -> np.ndarray:
 
 
 _EXTRACTED = {}
+_LOGGERS = []  # never freed: fmpy's native proxy may still call the newest one after its instance is gone
 
 
 def _extracted(fmu: str):
@@ -79,12 +82,18 @@ class TableFMU:
 
     MOTION = ("table.u", "table.v", "table.a")
 
-    def __init__(self, fmu: str, start_values: dict, name: str = "dlst"):
+    def __init__(self, fmu: str, start_values: dict, name: str = "dlst",
+                 log: Optional[Callable[[int, str], None]] = None):
+        """log(status, message) receives the FMU's messages instead of fmpy printing them."""
         self.md, unzipdir = _extracted(fmu)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.slave.instantiate()
+        own = None
+        if log is not None:
+            own = callbacks(lambda env, inst, status, cat, msg: log(status, msg.decode()))
+            _LOGGERS.append(own)
+        self.slave.instantiate(callbacks=None if own is None else own[0])
         for key, value in start_values.items():
             self.set(key, value)
         self.slave.setupExperiment(startTime=0.0)

@@ -16,7 +16,6 @@ import os
 import subprocess
 import sys
 
-import fmpy
 import numpy as np
 import pytest
 from scipy import signal
@@ -27,6 +26,7 @@ from fmpy.fmi1 import FMICallException
 sys.path.insert(0, str(REPO / "scripts"))
 import cosim_libcosim  # noqa: E402
 import cosim_opensees as co  # noqa: E402
+import coupling_map  # noqa: E402
 from dlst_metrics import nrmse  # noqa: E402
 from specimen.frame import NewmarkFrame, ShearFrame  # noqa: E402
 
@@ -105,29 +105,6 @@ def test_rigid_specimen_equals_added_mass(fmu, taft_values, layout):
     assert all(1.6 < r < 2.5 for r in ratios), f"halving h changed the explicit error by {ratios}"
 
 
-class RigidMass:
-    """A truly rigid specimen for cosimulate (the interface of OpenSeesFrame): F_ext = −M·table.a
-    at the same instant, no spring, no Newmark."""
-
-    def __init__(self, mass: float):
-        self.mass, self.a, self._saved = mass, 0.0, 0.0
-
-    def step(self, h: float, a_b: float) -> None:
-        self.a = float(a_b)
-
-    def base_force(self) -> float:
-        return -self.mass * self.a
-
-    def response(self) -> tuple:
-        return [0.0], [self.a], [self.base_force()]
-
-    def checkpoint(self) -> None:
-        self._saved = self.a
-
-    def revert(self) -> None:
-        self.a = self._saved
-
-
 def test_jacobian_scheme_holds_a_heavy_rigid_specimen(fmu, taft_values):
     """A 12 t rigid mass on the 10 t upper table at 1 ms: the explicit scheme diverges (the lagged
     force through table.a's direct dependence on F_ext, ratio M/m2 > 1) and the watchdog ends the
@@ -136,10 +113,7 @@ def test_jacobian_scheme_holds_a_heavy_rigid_specimen(fmu, taft_values):
     1 %, second order in the step. The reference keeps the isolation dashpot, which the FMU sizes
     from m2 (c = 2·ζ·sqrt(k·m2)), by scaling isolation.zeta."""
     mass = 12000.0
-    zeta = float(next(v.start for v in fmpy.read_model_description(str(fmu)).modelVariables
-                      if v.name == "isolation.zeta"))
-    same_controller = {**taft_values, "m2": M2 + mass, "upper.designMass": M2,
-                       "isolation.zeta": zeta * np.sqrt(M2 / (M2 + mass))}
+    same_controller = coupling_map.same_controller(str(fmu), taft_values, mass)
     t = co.comm_times(DURATION, 1e-3)
     with pytest.raises(FMICallException):
         co.cosimulate(str(fmu), rigid_frame(mass), taft_values, t, scheme="explicit")
@@ -147,7 +121,8 @@ def test_jacobian_scheme_holds_a_heavy_rigid_specimen(fmu, taft_values):
     for h in (2e-3, 1e-3, 5e-4):
         t = co.comm_times(DURATION, h)
         want = co.run_table_alone(str(fmu), same_controller, t)["table.a"]
-        run = co.cosimulate(str(fmu), rigid_frame(mass), taft_values, t, scheme="jacobian", specimen=RigidMass(mass))
+        run = co.cosimulate(str(fmu), rigid_frame(mass), taft_values, t, scheme="jacobian",
+                            specimen=coupling_map.RigidMass(mass))
         errors.append(nrmse(run.base_a, want))
         print(f"\njacobian h = {h * 1e3:g} ms: NRMSE {errors[-1]:.2e} vs the same controller on m2 + M; "
               f"specimen steps per step {run.iterations.mean():.2f}")
