@@ -44,7 +44,7 @@ from typing import Optional
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from coupling import SCHEMES, TableFMU, comm_times, couple, run_table_alone  # noqa: E402,F401 (re-exported)
+from coupling import SCHEMES, TableFMU, comm_times, couple, run_table_alone  # noqa: E402
 from dlst_metrics import nrmse  # noqa: E402
 from project import REPO, TAFT, motions_dir, start_values  # noqa: E402
 from specimen.frame import G, ShearFrame  # noqa: E402

@@ -176,7 +176,11 @@ def run(fmu: str, values: dict, storey: Storey, t: np.ndarray, scheme: str, inte
     """Couple the FMU and the storey over t with `scheme`; a failure ends the run, not the script."""
     start = time.perf_counter()
     discards = []
-    table = TableFMU(fmu, values, "dlst", log=lambda status, msg: discards.append(msg) if status == FMI2_DISCARD else None)
+    def log(status: int, message: str) -> None:
+        if status == FMI2_DISCARD:
+            discards.append(message)
+
+    table = TableFMU(fmu, values, "dlst", log=log)
     spec = storey.model(integrator)
     force = np.zeros(len(t))
     reached = [0]
@@ -242,8 +246,8 @@ def label(row: dict) -> str:
     if row["status"] == "ok":
         e = 100 * max(row["e_force"], row["e_table"])
         return f"{e:.2g} %" if e >= 0.01 else "<0.01 %"
-    return {"discard": "✗ {:.2f} s", "no convergence": "✗ it. {:.2f} s", "diverging": "✗ grows"}[row["status"]].format(
-        row["t_end"])
+    failed = {"discard": "✗ {:.2f} s", "no convergence": "✗ it. {:.2f} s", "diverging": "✗ grows"}
+    return failed[row["status"]].format(row["t_end"])
 
 
 def markdown(rows: list, ratios: tuple, frequencies: tuple, m2: float, steps: tuple) -> str:
@@ -349,7 +353,8 @@ def main():
     ap.add_argument("--ref-step", type=float, default=6.25e-5, help="the reference's step, s (divides every step)")
     ap.add_argument("--specimen", choices=("exact", "newmark"), default="exact", help="the specimen's integrator")
     ap.add_argument("--check-reference", action="store_true",
-                    help="also measure the reference's own error (against half its step) at the heaviest, stiffest cell")
+                    help="also measure the reference's own error (against half its step) at the heaviest, "
+                         "stiffest cell")
     ap.add_argument("--out", default="docs/figures/coupling_map", help="PREFIX: writes PREFIX.png and PREFIX.csv")
     ap.add_argument("--doc", help="write a documentation page with the figure and tables (e.g. docs/COUPLING_MAP.md)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="FMU start value")
@@ -366,7 +371,8 @@ def main():
     probe.close()
     source = Path(record).name if record else "the built-in synthetic record"
     print(f"{source}, first {args.duration:g} s (sample step {sample_step * 1e3:g} ms); m2 = {m2:g} kg; "
-          f"specimen ζ = {args.zeta:g}, {args.specimen} integration; reference: iterative at {args.ref_step * 1e6:g} µs")
+          f"specimen ζ = {args.zeta:g}, {args.specimen} integration; "
+          f"reference: iterative at {args.ref_step * 1e6:g} µs")
     start = time.perf_counter()
     rows, checked = [], ""
     for ratio in args.ratios:

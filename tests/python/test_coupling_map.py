@@ -121,7 +121,8 @@ def test_the_jacobian_limit_is_the_coupled_mode_with_a_newmark_specimen(fmu, taf
                                   (cm.Storey(2 * M2, 300.0, 0.05), 1e-3, "newmark"),
                                   (cm.Storey(2 * M2, 300.0), 5e-4, "newmark")):
         d, ref = gap(storey, h, integrator)
-        print(f"{integrator}, ζ = {storey.zeta}, {h * 1e3:g} ms: jacobian vs iterative NRMSE {nrmse(d + ref, ref):.2e}")
+        print(f"{integrator}, ζ = {storey.zeta}, {h * 1e3:g} ms: jacobian vs iterative "
+              f"NRMSE {nrmse(d + ref, ref):.2e}")
         assert nrmse(d + ref, ref) < 0.02
 
 
