@@ -94,6 +94,7 @@ def test_a_light_resonant_specimen_cell_converges_at_the_schemes_orders(fmu, taf
     assert rows[("iterative", 1e-3)]["e_force"] < rows[("explicit", 1e-3)]["e_force"] / 10
 
 
+@pytest.mark.slow
 def test_the_jacobian_limit_is_the_coupled_mode_with_a_newmark_specimen(fmu, taft_values):
     """20 t at 300 Hz on the 10 t upper table, 1 ms, the first 3 s: the coupled mode is at
     √(1 + M/m2)·300 = 520 Hz, beyond the step's Nyquist frequency (500 Hz). Integrated exactly, the
