@@ -178,20 +178,22 @@ fn taft_case(c: &mut Criterion) {
 
 /// `dlst iterate` on Taft without its file I/O: the linear DLST at the defaults, identified with
 /// the default noise (40 s), 5 iterations at g = 0.8, and the final laboratory metrics.
+/// What `dlst iterate` does for Taft at the defaults: identify with the default noise, iterate
+/// 5 times, the best drive's laboratory metrics.
+fn iterate_taft(p: &Params, r: &Reference) -> LabMetrics {
+    let mut table = ModelTable::new(p, SignalParams::default().f_split, r.dt).unwrap();
+    let noise = Noise::for_target(&r.a, r.dt);
+    let id = identify(&mut table, &noise, segment_for(RESOLUTION, r.dt)).unwrap();
+    let out = iterate(&mut table, black_box(&r.a), r.dt, &id.response, &IterationSettings::default()).unwrap();
+    LabMetrics::of(&out.played.achieved, &r.a, r.dt)
+}
+
 fn drive_iteration(c: &mut Criterion) {
     let (record, _) = taft();
     let r = reference(&record);
     let p = Params::default();
     let mut g = c.benchmark_group("iterate");
-    g.bench_function("taft_5", |b| {
-        b.iter(|| {
-            let mut table = ModelTable::new(&p, SignalParams::default().f_split, r.dt).unwrap();
-            let noise = Noise::for_target(&r.a, r.dt);
-            let id = identify(&mut table, &noise, segment_for(RESOLUTION, r.dt)).unwrap();
-            let out = iterate(&mut table, black_box(&r.a), r.dt, &id.response, &IterationSettings::default()).unwrap();
-            LabMetrics::of(&out.played.achieved, &r.a, r.dt)
-        })
-    });
+    g.bench_function("taft_5", |b| b.iter(|| iterate_taft(&p, &r)));
     g.finish();
 }
 
@@ -549,11 +551,16 @@ fn profile_fft(a: &[f64]) {
 }
 
 #[inline(never)]
+fn profile_iterate(r: &Reference) {
+    black_box(iterate_taft(&Params::default(), r));
+}
+
+#[inline(never)]
 fn profile_design() {
     black_box(design(&Params::default()).unwrap());
 }
 
-/// `DLST_BENCH_PROFILE=case|simulation|fmu|sim_1ms|advance|dostep|fft14|fft20|design`: one
+/// `DLST_BENCH_PROFILE=case|simulation|fmu|sim_1ms|advance|dostep|fft14|fft20|design|iterate`: one
 /// workload once, inside a `profile_*` function (callgrind `--toggle-collect='*profile_*'`).
 /// `advance` and `dostep` are the 1 ms steps of a whole Taft run on a prepared instance.
 fn profile(what: &str) {
@@ -572,6 +579,7 @@ fn profile(what: &str) {
         "fft14" => profile_fft(&noise(1 << 14)),
         "fft20" => profile_fft(&noise(1 << 20)),
         "design" => profile_design(),
+        "iterate" => profile_iterate(&r),
         other => panic!("unknown DLST_BENCH_PROFILE workload {other}"),
     }
     println!("{what}: {n} steps of {H} s (Taft duration {} s)", r.duration());

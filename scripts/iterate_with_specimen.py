@@ -38,6 +38,14 @@ from cosim_opensees import (  # noqa: E402
 )
 
 DRIVE_PLAYBACK = {"signal.pga": 0.0, "signal.compression": 1.0}
+# The identification resolves the specimen's lightly damped modes: the half-power band of a mode is
+# 2ζ·f wide (0.32 Hz for the default frame's 7.9 Hz mode at ζ = 2 %), and Welch segments that are
+# short against the mode's decay (1/(ζ·ω) = 1 s) smear its antiresonance on the table — a biased H
+# and a coherence below the update's 0.9 there, so that band is left uncorrected and the error
+# levels off (23 % NRMSE at 0.25 Hz). 0.0625 Hz (16 s segments) resolves it; 80 s of noise give
+# nine half-overlapping segments.
+RESOLUTION = 0.0625
+NOISE_DURATION = 80.0
 METRICS = ("E", "NRMSE", "NRMSE_aligned", "delay_s", "peak_error", "correlation", "pga_error", "spectrum_share",
            "spectrum_share_0.02-2s")
 
@@ -175,7 +183,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--cli", help="the dlst binary (default: this checkout's target/release/dlst)")
     ap.add_argument("--iterations", type=int, default=5)
     ap.add_argument("--gain", type=float, default=0.8)
-    ap.add_argument("--noise-duration", type=float, default=40.0, help="identification noise run, s")
+    ap.add_argument("--noise-duration", type=float, default=NOISE_DURATION, help="identification noise run, s")
+    ap.add_argument("--resolution", type=float, default=RESOLUTION,
+                    help="frequency resolution of the identification, Hz (fine enough for the specimen's modes)")
     ap.add_argument("--scheme", choices=SCHEMES, default="iterative",
                     help="coupling scheme of scripts/cosim_opensees.py")
     ap.add_argument("--out", default=str(REPO / "out" / "specimen"), help="folder for the records and CSVs")
@@ -199,16 +209,17 @@ def main(argv=None) -> dict:
     bare_drive = out / "drive_bare.csv"
     cli("iterate", "--record", target, "--set", "signal.pga=0", "--set", "signal.compression=1", *flags,
         "--iterations", args.iterations, "--gain", args.gain, "--out", bare_drive, "--table", out / "bare_table.csv",
-        "--noise-duration", args.noise_duration)
+        "--noise-duration", args.noise_duration, "--resolution", args.resolution)
 
     # 3. Identification with the specimen on.
     noise = out / "noise.csv"
     cli("identify", "--record", target, "--set", "signal.pga=0", "--set", "signal.compression=1", *flags,
-        "--noise-duration", args.noise_duration, "--write-noise", noise, "--out", out / "frf_bare.csv")
+        "--noise-duration", args.noise_duration, "--resolution", args.resolution, "--write-noise", noise,
+        "--out", out / "frf_bare.csv")
     noise_n = len(read_record(noise))
     noise_achieved = write_record(out / "noise_achieved.csv", dt, lab.play(noise, noise_n, dt))
     frf = out / "frf_specimen.csv"
-    cli("identify", "--from-run", f"{noise},{noise_achieved}", "--out", frf)
+    cli("identify", "--from-run", f"{noise},{noise_achieved}", "--resolution", args.resolution, "--out", frf)
 
     # 4. Iteration with the specimen on.
     print("iterating with the specimen on:")
