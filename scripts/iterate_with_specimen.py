@@ -146,7 +146,7 @@ def format_table(columns: dict) -> str:
     """Markdown: one row per metric, one column per drive."""
     names = list(columns)
     lines = ["| metric | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
-    scale = {"delay_s": (1e3, "ms"), "correlation": (1.0, "")}
+    scale = {"delay_s": (1e3, "ms"), "correlation": (1.0, ""), "peak_error": (1.0, "m/s²")}
     for key in METRICS:
         s, unit = scale.get(key, (100.0, "%"))
         lines.append(f"| {key} | " + " | ".join(f"{s * columns[c][key]:.4g} {unit}".strip() for c in names) + " |")

@@ -5,7 +5,7 @@ use crate::capacity::{Check, CHECKS, PER_ACTUATOR};
 use crate::design::{design, Design, DesignError};
 use crate::iterate::{CapacityUse, Played, Table};
 use crate::lti::EigenError;
-use crate::metrics::{aligned_nrmse, correlation, delay, frequency_domain_error, nrmse, peak, peak_error, pga_error};
+use crate::metrics::{correlation, frequency_domain_error, nrmse, peak, peak_error, pga_error, Tracking};
 use crate::params::{HydraulicsModel, Layout, Params};
 use crate::plant::{ClosedLoop, Output, NW, NY};
 use crate::records::Record;
@@ -111,7 +111,9 @@ pub struct Metrics {
     pub max_relative: Option<f64>,
     pub lower: ActuatorDemand,
     pub upper: Option<ActuatorDemand>,
-    /// The laboratory tracking metrics of the specimen-carrying table against the reference.
+    /// The laboratory tracking metrics of the specimen-carrying table against the reference (the
+    /// response spectra, which cost more than the run's other metrics together, are
+    /// [`CaseResult::spectra`], computed where they are used).
     pub lab: LabMetrics,
 }
 
@@ -144,7 +146,7 @@ impl Metrics {
 }
 
 /// What labs judge a replication by, beside E and the NRMSE: the specimen-carrying table's
-/// acceleration against the reference `a`.
+/// acceleration against the reference `a` (and its response spectrum, [`Spectra`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LabMetrics {
     /// Delay `τ` (s): lag of the cross-correlation peak (`> 0`: the table lags).
@@ -155,11 +157,6 @@ pub struct LabMetrics {
     pub correlation: f64,
     /// `(max|a| − max|a_ref|) / max|a_ref|`.
     pub pga_error: f64,
-    /// 5 %-damped pseudo-acceleration spectra of the achieved motion and of the reference.
-    pub spectra: Spectra,
-    /// Share (0…1) of the spectrum's periods (the whole range of [`Spectra::periods`]) at
-    /// which the achieved spectrum is within ±10 % of the reference's.
-    pub spectrum_share: f64,
 }
 
 /// Response spectra (m/s²) of achieved and reference acceleration at `periods` (s, table time).
@@ -183,21 +180,19 @@ impl Spectra {
     pub fn share_within(&self, range: (f64, f64)) -> f64 {
         share_within(&self.periods, &self.achieved, &self.reference, BAND, range)
     }
+
+    /// Share (0…1) of all the periods (0.01–5 s) where the achieved spectrum is within ±10 %:
+    /// the metrics' spectrum share.
+    pub fn share(&self) -> f64 {
+        self.share_within(PERIOD_RANGE)
+    }
 }
 
 impl LabMetrics {
     /// The laboratory metrics of `a` against `a_ref`, sampled every `dt`.
     pub fn of(a: &[f64], a_ref: &[f64], dt: f64) -> Self {
-        let tau = delay(a, a_ref, dt);
-        let spectra = Spectra::of(a, a_ref, dt);
-        LabMetrics {
-            delay: tau,
-            aligned_nrmse: aligned_nrmse(a, a_ref, dt, tau),
-            correlation: correlation(a, a_ref),
-            pga_error: pga_error(a, a_ref),
-            spectrum_share: spectra.share_within(PERIOD_RANGE),
-            spectra,
-        }
+        let (delay, aligned_nrmse) = Tracking::new(a_ref, dt).delay_and_aligned_nrmse(a);
+        LabMetrics { delay, aligned_nrmse, correlation: correlation(a, a_ref), pga_error: pga_error(a, a_ref) }
     }
 }
 
@@ -217,6 +212,11 @@ impl CaseResult {
     pub fn series(&self, o: Output) -> Vec<f64> {
         series(&self.samples, o)
     }
+
+    /// The response spectra of the specimen-carrying table and of the reference.
+    pub fn spectra(&self) -> Spectra {
+        Spectra::of(&self.series(Output::TableA), &self.reference.a, self.reference.dt)
+    }
 }
 
 /// Runs `record` through the table `p` with the designed controllers (docs/MODEL.md §3 design masses).
@@ -229,29 +229,37 @@ pub fn run_case(p: &Params, signal: &SignalParams, record: &Record) -> Result<Ca
 /// Runs a prepared reference through plant `p` controlled with `design` (which may have been
 /// made for another plant). Refuses unstable loops rather than returning a blow-up.
 pub fn run_designed(p: &Params, design: &Design, reference: Reference) -> Result<CaseResult, CaseError> {
-    let (reference, eigenvalues, samples) = simulate(p, design, reference, true)?;
+    let (reference, eigenvalues, samples) = simulate(p, design, reference, true, |_| Simulation::outputs)?;
     let metrics = metrics(p, &samples, &reference);
     Ok(CaseResult { design: design.clone(), reference, eigenvalues, samples, metrics })
 }
 
 /// What [`simulate`] gives back: the reference, the eigenvalues and the sampled outputs.
-type Simulated = (Reference, Vec<Complex<f64>>, Vec<[f64; NY]>);
+type Simulated<R> = (Reference, Vec<Complex<f64>>, Vec<R>);
 
 /// The run of [`run_designed`] without the metrics: the reference back, the eigenvalues (when
-/// `check`, after refusing an unstable loop) and the outputs at the reference's samples.
-fn simulate(p: &Params, design: &Design, reference: Reference, check: bool) -> Result<Simulated, CaseError> {
+/// `check`, after refusing an unstable loop) and at each of the reference's samples what the
+/// reader made by `reader` (from the simulation, before it runs) reads.
+fn simulate<R, G: FnMut(&Simulation) -> R>(
+    p: &Params,
+    design: &Design,
+    reference: Reference,
+    check: bool,
+    reader: impl FnOnce(&Simulation) -> G,
+) -> Result<Simulated<R>, CaseError> {
     let n = reference.a.len();
     let dt = reference.dt;
     // Shared with the simulation (not copied) and taken back once it is done.
     let shared = Arc::new(reference);
     let mut sim = Simulation::new(p, design, Excitation::Record(shared.clone()));
     let eigenvalues = if check { stable(sim.eigenvalues()?)? } else { Vec::new() };
+    let mut read = reader(&sim);
     let mut samples = Vec::with_capacity(n);
     for k in 0..n {
         if k > 0 {
             sim.advance(dt);
         }
-        samples.push(sim.outputs());
+        samples.push(read(&sim));
     }
     if let Some(fault) = sim.fault() {
         return Err(CaseError::Fault(fault.to_string()));
@@ -288,33 +296,49 @@ impl ModelTable {
         SignalParams { pga: 0.0, compression: 1.0, f_split: self.f_split }
     }
 
-    /// Plays `drive` and keeps every output (`samples[k][o]` at `t_k = k·dt`).
-    pub fn run(&self, drive: &[f64]) -> Result<Vec<[f64; NY]>, CaseError> {
+    /// Plays `drive` and reads `outputs` at every sample (`samples[k][i]` = `outputs[i]` at
+    /// `t_k = k·dt`).
+    pub fn run<const K: usize>(&self, drive: &[f64], outputs: [Output; K]) -> Result<Vec<[f64; K]>, CaseError> {
         let (low, high) = fft_split(drive, self.dt, self.f_split);
         let reference = Reference { dt: self.dt, a: drive.to_vec(), low, high };
-        Ok(simulate(&self.params, &self.design, reference, false)?.2)
-    }
-
-    /// The demands of a run against the capacities ([`CHECKS`] of the layout's actuators), as
-    /// the iteration reads them.
-    pub fn capacities(&self, samples: &[[f64; NY]]) -> Vec<CapacityUse> {
-        let actuators = if self.params.layout == Layout::Dlst { 2 } else { 1 };
-        CHECKS[..actuators * PER_ACTUATOR]
-            .iter()
-            .map(|c| CapacityUse {
-                name: c.name().into(),
-                unit: c.unit.into(),
-                peak: peak(&series(samples, c.quantity)),
-                capacity: (c.capacity)(&self.params),
-            })
-            .collect()
+        let reader = |sim: &Simulation| {
+            let selection = sim.selection(outputs);
+            move |sim: &Simulation| sim.selected(&selection)
+        };
+        Ok(simulate(&self.params, &self.design, reference, false, reader)?.2)
     }
 }
 
+/// What a played drive is read for: the specimen-carrying table's acceleration, then the
+/// quantities of [`CHECKS`] (in its order).
+const PLAYED: [Output; 1 + CHECKS.len()] = {
+    let mut outputs = [Output::TableA; 1 + CHECKS.len()];
+    let mut i = 0;
+    while i < CHECKS.len() {
+        outputs[i + 1] = CHECKS[i].quantity;
+        i += 1;
+    }
+    outputs
+};
+
 impl Table for ModelTable {
+    /// The run of `drive`: the acceleration and the demands against the capacities of the
+    /// layout's actuators ([`CHECKS`]).
     fn play(&mut self, drive: &[f64]) -> Result<Played, String> {
-        let samples = self.run(drive).map_err(|e| e.to_string())?;
-        Ok(Played { achieved: series(&samples, Output::TableA), capacities: self.capacities(&samples) })
+        let samples = self.run(drive, PLAYED).map_err(|e| e.to_string())?;
+        let column = |i: usize| samples.iter().map(move |s| s[i]);
+        let actuators = if self.params.layout == Layout::Dlst { 2 } else { 1 };
+        let capacities = CHECKS[..actuators * PER_ACTUATOR]
+            .iter()
+            .enumerate()
+            .map(|(i, c)| CapacityUse {
+                name: c.name().into(),
+                unit: c.unit.into(),
+                peak: column(i + 1).fold(0.0, |p, v| p.max(v.abs())),
+                capacity: (c.capacity)(&self.params),
+            })
+            .collect();
+        Ok(Played { achieved: column(0).collect(), capacities })
     }
 }
 

@@ -203,8 +203,8 @@ pub fn welch_h1(x: &[f64], y: &[f64], dt: f64, segment: usize) -> FrequencyRespo
             bx[k] = Complex::new(x[start + k] * window[k], 0.0);
             by[k] = Complex::new(y[start + k] * window[k], 0.0);
         }
-        plan.process(&mut bx);
-        plan.process(&mut by);
+        crate::fft::process(&*plan, &mut bx);
+        crate::fft::process(&*plan, &mut by);
         for j in 0..=half {
             sxx[j] += bx[j].norm_sqr();
             syy[j] += by[j].norm_sqr();

@@ -38,7 +38,7 @@
 
 use crate::eng::eng;
 use crate::identify::FrequencyResponse;
-use crate::metrics::{aligned_nrmse, delay, dft_magnitudes, frequency_domain_error, nrmse, peak_error};
+use crate::metrics::{dft_magnitudes, nrmse, peak_error, Tracking};
 use rustfft::num_complex::Complex;
 use std::fmt;
 
@@ -327,15 +327,16 @@ pub struct Row {
 }
 
 impl Row {
-    fn new(iteration: usize, drive: &[f64], target: &[f64], played: &Played, dt: f64) -> Self {
+    /// The row of `played` against the target of `tracking`.
+    fn new(iteration: usize, drive: &[f64], tracking: &Tracking, target: &[f64], played: &Played) -> Self {
         let a = &played.achieved;
-        let tau = delay(a, target, dt);
+        let (tau, aligned_nrmse) = tracking.delay_and_aligned_nrmse(a);
         Row {
             iteration,
-            e: frequency_domain_error(a, target),
+            e: tracking.frequency_domain_error(a),
             nrmse: nrmse(a, target),
             delay: tau,
-            aligned_nrmse: aligned_nrmse(a, target, dt, tau),
+            aligned_nrmse,
             peak_error: peak_error(a, target),
             limiting: played.limiting().cloned(),
             drive_peak: crate::metrics::peak(drive),
@@ -437,6 +438,7 @@ pub fn iterate(
     let n = target.len();
     let filter = InverseFilter::new(response, transform_len(n), dt, settings);
     let unreachable = unreachable(target, &filter);
+    let tracking = Tracking::new(target, dt).with_magnitudes();
     let mut rows: Vec<Row> = Vec::new();
     let mut drive = target.to_vec();
     let mut best: Option<(usize, Vec<f64>, Played)> = None;
@@ -452,7 +454,7 @@ pub fn iterate(
                 ),
             });
         }
-        let row = Row::new(k, &drive, target, &played, dt);
+        let row = Row::new(k, &drive, &tracking, target, &played);
         let exceeded: Vec<CapacityUse> = played.capacities.iter().filter(|c| c.ratio() > 1.0).cloned().collect();
         rows.push(row.clone());
         if !exceeded.is_empty() {

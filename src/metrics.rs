@@ -37,9 +37,13 @@ pub fn dft_magnitudes(x: &[f64]) -> Vec<f64> {
 /// equal-length signals. Returns NaN for an empty or all-zero reference.
 pub fn frequency_domain_error(a: &[f64], a_ref: &[f64]) -> f64 {
     assert_eq!(a.len(), a_ref.len(), "E compares signals of equal length");
-    let (m, mr) = (dft_magnitudes(a), dft_magnitudes(a_ref));
+    e_of_magnitudes(&dft_magnitudes(a), &dft_magnitudes(a_ref))
+}
+
+/// E from the DFT magnitudes of the signal, `m`, and of the reference, `mr`.
+fn e_of_magnitudes(m: &[f64], mr: &[f64]) -> f64 {
     let peak = mr.iter().fold(0.0f64, |p, v| p.max(*v));
-    let mean_sq = m.iter().zip(&mr).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / m.len() as f64;
+    let mean_sq = m.iter().zip(mr).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / m.len() as f64;
     if peak > 0.0 {
         mean_sq.sqrt() / peak
     } else {
@@ -118,56 +122,102 @@ fn signed(j: usize, m: usize) -> f64 {
 /// already a 6 % amplitude error. NaN for empty or all-zero signals.
 pub fn delay(a: &[f64], a_ref: &[f64], dt: f64) -> f64 {
     assert_eq!(a.len(), a_ref.len(), "the delay compares signals of equal length");
-    let n = a.len();
-    if n == 0 || peak(a) == 0.0 || peak(a_ref) == 0.0 {
-        return f64::NAN;
+    Tracking::new(a_ref, dt).delay_of(a, &padded_spectrum(a, padded_len(a.len())))
+}
+
+/// Comparisons of several signals with one reference (the runs of a drive iteration): the
+/// reference's transforms are made once, and each signal's padded DFT serves both its delay
+/// and its delay-aligned NRMSE.
+#[derive(Clone, Debug)]
+pub struct Tracking<'a> {
+    reference: &'a [f64],
+    dt: f64,
+    /// The reference's DFT zero-padded to [`padded_len`].
+    padded: Vec<Complex<f64>>,
+    /// Its unpadded single-sided DFT magnitudes (for E).
+    magnitudes: Vec<f64>,
+}
+
+impl<'a> Tracking<'a> {
+    /// Comparisons with `reference`, sampled every `dt`.
+    pub fn new(reference: &'a [f64], dt: f64) -> Self {
+        let padded = padded_spectrum(reference, padded_len(reference.len()));
+        Tracking { reference, dt, padded, magnitudes: Vec::new() }
     }
-    let m = padded_len(n);
-    let (sa, sr) = (padded_spectrum(a, m), padded_spectrum(a_ref, m));
-    // P_j = conj(R_j)·A_j: its inverse DFT is c[l] = Σ_k a_ref[k]·a[k + l].
-    let p: Vec<Complex<f64>> = sa.iter().zip(&sr).map(|(x, r)| r.conj() * x).collect();
-    let mut c = p.clone();
-    inverse(&mut c);
-    let lag = |j: usize| signed(j, m);
-    let (best, _) = c
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| lag(*j).abs() < n as f64)
-        .fold((0, f64::NEG_INFINITY), |(bj, bv), (j, v)| if v.re > bv { (j, v.re) } else { (bj, bv) });
-    // Derivatives of c(l) = (1/m) Σ_j P_j·e^{iθ_j·l}, θ_j = 2π·j/m (signed j). The signals are
-    // real, so P_{m−j} = conj(P_j) and the sum is twice the real part over j = 1 … m/2 − 1 (the
-    // DC bin adds nothing to the derivatives; the Nyquist bin's phase is undefined and left
-    // out). The phasors e^{iθ_j·l} are rotated bin by bin, renormalised every 256 bins.
-    let derivatives = |l: f64| {
-        let (mut d1, mut d2) = (0.0, 0.0);
-        let step = Complex::from_polar(1.0, 2.0 * PI * l / m as f64);
-        let mut z = step;
-        for (j, pj) in p.iter().enumerate().take(m / 2).skip(1) {
-            let th = 2.0 * PI * j as f64 / m as f64;
-            let e = z * pj;
-            d1 -= 2.0 * th * e.im;
-            d2 -= 2.0 * th * th * e.re;
-            z *= step;
-            if j % 256 == 0 {
-                z /= z.norm();
+
+    /// Also ready for [`Self::frequency_domain_error`].
+    pub fn with_magnitudes(mut self) -> Self {
+        self.magnitudes = dft_magnitudes(self.reference);
+        self
+    }
+
+    /// The paper's E of `a` ([`frequency_domain_error`]); needs [`Self::with_magnitudes`].
+    pub fn frequency_domain_error(&self, a: &[f64]) -> f64 {
+        assert_eq!(a.len(), self.reference.len(), "E compares signals of equal length");
+        assert_eq!(self.magnitudes.len(), a.len() / 2 + 1, "Tracking::with_magnitudes first");
+        e_of_magnitudes(&dft_magnitudes(a), &self.magnitudes)
+    }
+
+    /// `(τ, delay-aligned NRMSE)` of `a` ([`delay`], [`aligned_nrmse`]).
+    pub fn delay_and_aligned_nrmse(&self, a: &[f64]) -> (f64, f64) {
+        assert_eq!(a.len(), self.reference.len(), "the delay compares signals of equal length");
+        let spectrum = padded_spectrum(a, self.padded.len());
+        let tau = self.delay_of(a, &spectrum);
+        (tau, aligned(spectrum, a.len(), self.reference, tau / self.dt))
+    }
+
+    /// The delay of `a`, whose padded DFT is `sa`.
+    fn delay_of(&self, a: &[f64], sa: &[Complex<f64>]) -> f64 {
+        let n = a.len();
+        if n == 0 || peak(a) == 0.0 || peak(self.reference) == 0.0 {
+            return f64::NAN;
+        }
+        let m = sa.len();
+        // P_j = conj(R_j)·A_j: its inverse DFT is c[l] = Σ_k a_ref[k]·a[k + l].
+        let p: Vec<Complex<f64>> = sa.iter().zip(&self.padded).map(|(x, r)| r.conj() * x).collect();
+        let mut c = p.clone();
+        inverse(&mut c);
+        let lag = |j: usize| signed(j, m);
+        let (best, _) = c
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| lag(*j).abs() < n as f64)
+            .fold((0, f64::NEG_INFINITY), |(bj, bv), (j, v)| if v.re > bv { (j, v.re) } else { (bj, bv) });
+        // Derivatives of c(l) = (1/m) Σ_j P_j·e^{iθ_j·l}, θ_j = 2π·j/m (signed j). The signals are
+        // real, so P_{m−j} = conj(P_j) and the sum is twice the real part over j = 1 … m/2 − 1 (the
+        // DC bin adds nothing to the derivatives; the Nyquist bin's phase is undefined and left
+        // out). The phasors e^{iθ_j·l} are rotated bin by bin, renormalised every 256 bins.
+        let derivatives = |l: f64| {
+            let (mut d1, mut d2) = (0.0, 0.0);
+            let step = Complex::from_polar(1.0, 2.0 * PI * l / m as f64);
+            let mut z = step;
+            for (j, pj) in p.iter().enumerate().take(m / 2).skip(1) {
+                let th = 2.0 * PI * j as f64 / m as f64;
+                let e = z * pj;
+                d1 -= 2.0 * th * e.im;
+                d2 -= 2.0 * th * th * e.re;
+                z *= step;
+                if j % 256 == 0 {
+                    z /= z.norm();
+                }
+            }
+            (d1, d2)
+        };
+        let l0 = lag(best);
+        let mut l = l0;
+        for _ in 0..6 {
+            let (d1, d2) = derivatives(l);
+            if d2.is_nan() || d2 >= 0.0 {
+                break;
+            }
+            let step = (-d1 / d2).clamp(-0.5, 0.5);
+            l = (l + step).clamp(l0 - 1.0, l0 + 1.0);
+            if step.abs() < 1e-9 {
+                break;
             }
         }
-        (d1, d2)
-    };
-    let l0 = lag(best);
-    let mut l = l0;
-    for _ in 0..6 {
-        let (d1, d2) = derivatives(l);
-        if d2.is_nan() || d2 >= 0.0 {
-            break;
-        }
-        let step = (-d1 / d2).clamp(-0.5, 0.5);
-        l = (l + step).clamp(l0 - 1.0, l0 + 1.0);
-        if step.abs() < 1e-9 {
-            break;
-        }
+        l * self.dt
     }
-    l * dt
 }
 
 /// `a` advanced by `shift` samples (may be fractional): `a(t + shift·dt)`, by a phase ramp on
@@ -177,16 +227,32 @@ pub fn advance(a: &[f64], shift: f64) -> Vec<f64> {
     if n == 0 {
         return Vec::new();
     }
-    let m = padded_len(n);
-    let mut s = padded_spectrum(a, m);
-    for (j, c) in s.iter_mut().enumerate() {
-        let th = 2.0 * PI * signed(j, m) / m as f64;
-        // The Nyquist bin of a real signal has no defined phase: keep it real.
-        *c = if 2 * j == m {
-            Complex::new(c.re * (th * shift).cos(), 0.0)
+    advanced(padded_spectrum(a, padded_len(n)), n, shift)
+}
+
+/// The first `n` samples of the signal whose padded DFT is `s`, advanced by `shift` samples.
+fn advanced(mut s: Vec<Complex<f64>>, n: usize, shift: f64) -> Vec<f64> {
+    let m = s.len();
+    // Bin j turns by e^{iθ_j·shift}, θ_j = 2π·j/m, bin m − j by its conjugate. The phasor is
+    // rotated bin by bin and set exactly every 256 bins (a sine and cosine per bin cost more
+    // than the transforms).
+    let angle = |j: usize| 2.0 * PI * j as f64 * shift / m as f64;
+    let step = Complex::from_polar(1.0, angle(1));
+    let mut z = Complex::new(1.0, 0.0);
+    for j in 0..=m / 2 {
+        if j % 256 == 0 {
+            z = Complex::from_polar(1.0, angle(j));
+        }
+        if 2 * j == m {
+            // The Nyquist bin of a real signal has no defined phase: keep it real.
+            s[j] = Complex::new(s[j].re * z.re, 0.0);
         } else {
-            *c * Complex::from_polar(1.0, th * shift)
-        };
+            s[j] *= z;
+            if j > 0 {
+                s[m - j] *= z.conj();
+            }
+        }
+        z *= step;
     }
     inverse(&mut s);
     s.truncate(n);
@@ -197,16 +263,22 @@ pub fn advance(a: &[f64], shift: f64) -> Vec<f64> {
 /// samples where both exist (the first or last `|τ|/dt` are left out): the error that is not delay.
 pub fn aligned_nrmse(a: &[f64], a_ref: &[f64], dt: f64, tau: f64) -> f64 {
     assert_eq!(a.len(), a_ref.len(), "NRMSE compares signals of equal length");
-    if !tau.is_finite() {
+    if !tau.is_finite() || a.is_empty() {
         return f64::NAN;
     }
-    let shift = tau / dt;
-    let aligned = advance(a, shift);
-    let n = a.len();
+    aligned(padded_spectrum(a, padded_len(a.len())), a.len(), a_ref, tau / dt)
+}
+
+/// The aligned NRMSE of the `n`-sample signal whose padded DFT is `s`, late by `shift` samples.
+fn aligned(s: Vec<Complex<f64>>, n: usize, a_ref: &[f64], shift: f64) -> f64 {
+    if !shift.is_finite() {
+        return f64::NAN;
+    }
     let cut = shift.abs().ceil() as usize;
     if cut >= n {
         return f64::NAN;
     }
+    let aligned = advanced(s, n, shift);
     let range = if shift >= 0.0 { 0..n - cut } else { cut..n };
     nrmse(&aligned[range.clone()], &a_ref[range])
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use dlst::case::{LabMetrics, ModelTable};
+use dlst::case::{ModelTable, Spectra};
 use dlst::design::design;
 use dlst::identify::{identify, segment_for, Noise, RESOLUTION};
 use dlst::iterate::{iterate, Outcome, Settings};
@@ -97,8 +97,7 @@ fn taft_targets_at_the_defaults() {
     assert!(best.iteration <= 5);
     assert!(best.e <= 2e-4, "E = {:.4} %", 100.0 * best.e);
     assert!(best.nrmse <= 5e-3 && best.aligned_nrmse <= 5e-3, "{best:?}");
-    let lab = LabMetrics::of(&dlst.played.achieved, &reference.a, reference.dt);
-    let share = lab.spectra.share_within((0.02, 2.0));
+    let share = Spectra::of(&dlst.played.achieved, &reference.a, reference.dt).share_within((0.02, 2.0));
     assert!(share >= 0.95, "spectrum inside ±10 % over {:.1} % of 0.02–2 s", 100.0 * share);
     let ehst = identify_and_iterate(&Params { layout: Layout::Ehst, ..Params::default() }, &reference, &s);
     assert!(ehst.rows[ehst.best].nrmse <= 1e-2, "EHST NRMSE {:.3} %", 100.0 * ehst.rows[ehst.best].nrmse);

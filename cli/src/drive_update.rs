@@ -6,7 +6,7 @@ use crate::lab::{read_frf, read_series, record_csv, UpdateArgs};
 use crate::report::{csv_num, sig};
 use crate::Fail;
 use clap::Args;
-use dlst::case::LabMetrics;
+use dlst::case::{LabMetrics, Spectra};
 use dlst::iterate::{transform_len, unreachable, update, InverseFilter};
 use dlst::metrics::{frequency_domain_error, nrmse, peak_error};
 use std::path::PathBuf;
@@ -54,6 +54,7 @@ pub fn main(args: &DriveUpdateArgs) -> Result<(), Fail> {
         }
     }
     let lab = LabMetrics::of(&achieved, &target, dt);
+    let spectra = Spectra::of(&achieved, &target, dt);
     let values = [
         ("E", frequency_domain_error(&achieved, &target)),
         ("NRMSE", nrmse(&achieved, &target)),
@@ -62,8 +63,8 @@ pub fn main(args: &DriveUpdateArgs) -> Result<(), Fail> {
         ("peak_error", peak_error(&achieved, &target)),
         ("correlation", lab.correlation),
         ("pga_error", lab.pga_error),
-        ("spectrum_share", lab.spectrum_share),
-        ("spectrum_share_0.02-2s", lab.spectra.share_within((0.02, 2.0))),
+        ("spectrum_share", spectra.share()),
+        ("spectrum_share_0.02-2s", spectra.share_within((0.02, 2.0))),
     ];
     for (name, v) in values {
         println!("  {name:<24} {}", sig(v, 6));

@@ -7,7 +7,7 @@ use crate::report::sig;
 use crate::run::Resolved;
 use crate::{figures, Fail, ModelArgs};
 use clap::Args;
-use dlst::case::{LabMetrics, ModelTable};
+use dlst::case::{LabMetrics, ModelTable, Spectra};
 use dlst::identify::identify;
 use dlst::iterate::{iterate, IterateError, Outcome, Row, Table, Unreachable};
 use dlst::signal::Reference;
@@ -155,6 +155,7 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     eprintln!("{}", unreachable_text(&out.unreachable));
     crate::write_output(&args.out, record_csv(dt, &out.drive).as_bytes())?;
     let lab = LabMetrics::of(&out.played.achieved, &target.a, dt);
+    let spectra = Spectra::of(&out.played.achieved, &target.a, dt);
     println!(
         "best drive: iteration {}: E {} %, NRMSE {} % (delay-aligned {} %), delay {} ms, correlation {}, PGA error {} %, \
          response spectrum within ±10 % over {} % of 0.01–5 s and {} % of 0.02–2 s",
@@ -165,8 +166,8 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
         sig(1e3 * best.delay, 4),
         sig(lab.correlation, 8),
         sig(100.0 * lab.pga_error, 4),
-        sig(100.0 * lab.spectrum_share, 4),
-        sig(100.0 * lab.spectra.share_within((0.02, 2.0)), 4),
+        sig(100.0 * spectra.share(), 4),
+        sig(100.0 * spectra.share_within((0.02, 2.0)), 4),
     );
     println!(
         "wrote {} (play it with signal.file = {}, signal.pga = 0, signal.compression = 1) and {}",
@@ -187,8 +188,8 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
             ("peak_error", best.peak_error),
             ("correlation", lab.correlation),
             ("pga_error", lab.pga_error),
-            ("spectrum_share", lab.spectrum_share),
-            ("spectrum_share_0.02-2s", lab.spectra.share_within((0.02, 2.0))),
+            ("spectrum_share", spectra.share()),
+            ("spectrum_share_0.02-2s", spectra.share_within((0.02, 2.0))),
             ("capacity_use", best.limiting.as_ref().map_or(f64::NAN, |c| c.ratio())),
             ("unreachable_share", u.share),
             ("unreachable_below", u.below),
@@ -211,7 +212,7 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     if let Some(png) = &args.png {
         let first = table.play(&target.a).map_err(Fail::Model)?.achieved;
         let title = format!("drive iteration: {} (gain {})", source.label, settings.gain);
-        figures::iteration_figure(&title, &out.rows, dt, &target.a, &first, &out.played.achieved, &lab.spectra)
+        figures::iteration_figure(&title, &out.rows, dt, &target.a, &first, &out.played.achieved, &spectra)
             .save(png)
             .map_err(Fail::Model)?;
         println!("wrote {}", png.display());

@@ -156,14 +156,14 @@ pub fn main(args: &MetricsArgs) -> Result<(), Fail> {
     let (outcome, _) = report::classify(&config, assess(&config.params, reference, table.samples));
     let row = cases::row(case.as_ref(), &label, config.clone(), n, dt, outcome.clone());
     cases::write_rows(&args.out, &[row])?;
-    let Outcome::Ok { metrics, max_u2, .. } = &outcome else {
+    let Outcome::Ok { metrics, spectra, max_u2, .. } = &outcome else {
         return Err(Fail::Model(outcome.message(config.params.hydraulics)));
     };
     let text = format!(
         "dlst metrics: {} ({n} samples at dt = {} s)\n{}",
         Variant::of(&config.params).describe(),
         report::sig(dt, 6),
-        report::metrics_text(metrics, *max_u2)
+        report::metrics_text(metrics, spectra, *max_u2)
     );
     if args.out.as_os_str() == "-" {
         eprint!("{text}");

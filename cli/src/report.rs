@@ -1,7 +1,7 @@
 //! One tidy row of metrics per run (the CSV of `dlst cases` and `dlst run --metrics-csv`), the
 //! outcome of a run, and number formatting.
 
-use dlst::case::{run_case, ActuatorDemand, CaseError, CaseResult, Metrics};
+use dlst::case::{run_case, ActuatorDemand, CaseError, CaseResult, Metrics, Spectra};
 use dlst::config::Config;
 use dlst::design::DesignError;
 use dlst::metrics::peak;
@@ -81,22 +81,18 @@ impl Variant {
 pub enum Outcome {
     Ok {
         metrics: Box<Metrics>,
+        /// The response spectra of table.a and ref.a.
+        spectra: Box<Spectra>,
         max_u2: Option<f64>,
         max_real_part: f64,
         dominant: Complex<f64>,
     },
     /// The coupled closed loop has an eigenvalue with a non-negative real part.
-    Unstable {
-        eigenvalue: Complex<f64>,
-    },
+    Unstable { eigenvalue: Complex<f64> },
     /// The TVC design has no feasible ωb, ωc.
-    Infeasible {
-        message: String,
-    },
+    Infeasible { message: String },
     /// Any other model error (non-physical parameter, signal, eigenvalue solver).
-    Error {
-        message: String,
-    },
+    Error { message: String },
 }
 
 impl Outcome {
@@ -153,7 +149,8 @@ pub fn classify(config: &Config, result: Result<CaseResult, CaseError>) -> (Outc
         Ok(r) => {
             let d = dominant(&r.eigenvalues);
             let max_u2 = (config.params.layout == Layout::Dlst).then(|| peak(&r.series(Output::UpperU)));
-            (Outcome::Ok { metrics: Box::new(r.metrics.clone()), max_u2, max_real_part: d.re, dominant: d }, Some(r))
+            let (metrics, spectra) = (Box::new(r.metrics.clone()), Box::new(r.spectra()));
+            (Outcome::Ok { metrics, spectra, max_u2, max_real_part: d.re, dominant: d }, Some(r))
         }
         Err(CaseError::Unstable { eigenvalue }) => (Outcome::Unstable { eigenvalue }, None),
         Err(CaseError::Design(e @ DesignError::Infeasible { .. })) => {
@@ -272,7 +269,10 @@ pub const COLUMNS: &[Column] = &[
     (
         "spectrum_share_table",
         "share of the periods 0.01-5 s (table time) where the 5 %-damped response spectrum of table.a is within +-10 % of ref.a's",
-        |r| metric(r, |m| Some(m.lab.spectrum_share)),
+        |r| match &r.outcome {
+            Outcome::Ok { spectra, .. } => num(spectra.share()),
+            _ => None,
+        },
     ),
     ("max_real_part", "1/s, largest real part of the coupled closed-loop eigenvalues", |r| match &r.outcome {
         Outcome::Ok { max_real_part, .. } => num(*max_real_part),
@@ -313,7 +313,7 @@ pub fn sig(x: f64, sig: usize) -> String {
 
 /// The human-readable metrics block of `dlst run` (docs/MODEL.md §6). Each line is
 /// `name value unit [capacity unit use %] meaning`, so `name` and `value` parse by whitespace.
-pub fn metrics_text(m: &Metrics, max_u2: Option<f64>) -> String {
+pub fn metrics_text(m: &Metrics, spectra: &Spectra, max_u2: Option<f64>) -> String {
     let mut out = String::new();
     let dlst = m.e_lower.is_some();
     let table = if dlst { "upper table" } else { "EHST table" };
@@ -341,7 +341,7 @@ pub fn metrics_text(m: &Metrics, max_u2: Option<f64>) -> String {
     line("pga_error", sig(100.0 * lab.pga_error, 5), "%", "(max|table.a| - max|ref.a|) / max|ref.a|");
     line(
         "spectrum_share",
-        sig(100.0 * lab.spectrum_share, 4),
+        sig(100.0 * spectra.share(), 4),
         "%",
         "periods 0.01-5 s with the 5 %-damped response spectrum within +-10 % of ref.a's",
     );

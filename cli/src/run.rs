@@ -174,7 +174,7 @@ pub fn main(args: &RunArgs) -> Result<(), Fail> {
             NY + 1
         );
     }
-    let Outcome::Ok { metrics, max_u2, .. } = &outcome else { unreachable!("checked above") };
+    let Outcome::Ok { metrics, spectra, max_u2, .. } = &outcome else { unreachable!("checked above") };
     match report::over_capacity_text(metrics, config.params.hydraulics) {
         Some(over) => {
             let _ = writeln!(text, "capacity: OVER CAPACITY: {over}");
@@ -184,7 +184,7 @@ pub fn main(args: &RunArgs) -> Result<(), Fail> {
         }
     }
     let _ = writeln!(text, "\nmetrics (docs/MODEL.md §6)");
-    text.push_str(&report::metrics_text(metrics, *max_u2));
+    text.push_str(&report::metrics_text(metrics, spectra, *max_u2));
     text.push_str(&limits_text(p, &result.samples, reference.dt));
     if to_stdout {
         eprint!("{text}");
@@ -194,7 +194,7 @@ pub fn main(args: &RunArgs) -> Result<(), Fail> {
     if let Some(png) = &args.plot {
         let title = format!("dlst run: {what}, record {}", source.label);
         let achieved = result.series(dlst::plant::Output::TableA);
-        crate::figures::run_figure(&title, reference.dt, &reference.a, &achieved, &metrics.lab.spectra)
+        crate::figures::run_figure(&title, reference.dt, &reference.a, &achieved, spectra)
             .save(png)
             .map_err(Fail::Model)?;
         let note =

@@ -2,9 +2,10 @@
 
 The signal processing is the CLI's (one implementation): these tests check the script's own
 plumbing (records the FMU reads, the start values it forwards) and, in the slow test, that
-iterating with the specimen on beats the drive iterated on the bare table. (With the default
-3-storey frame the coupled error levels off near 23 % NRMSE after two iterations, far above the
-bare table's 0.04 %: what limits it is not yet analysed.)
+iterating with the specimen on beats the drive iterated on the bare table and converges like the
+bare table's iteration. (Identified at 0.25 Hz, the default 3-storey frame's 7.9 Hz mode was
+smeared — coherence 0.79 there, so 7.6–8.1 Hz was left uncorrected — and the error levelled off
+near 19–23 % NRMSE; at 0.0625 Hz it falls by about 1 − g per iteration: docs/RESULTS.md §7.)
 """
 import sys
 
@@ -31,7 +32,7 @@ def test_records_round_trip_and_settings_are_forwarded(tmp_path):
 def test_iterating_with_the_specimen_beats_the_bare_table_drive(fmu, taft, cli, tmp_path):
     pytest.importorskip("openseespy")
     result = its.main(["--fmu", str(fmu), "--record", str(taft), "--cli", str(cli), "--iterations", "2",
-                       "--noise-duration", "16", "--scheme", "explicit", "--out", str(tmp_path), "--png", ""])
+                       "--noise-duration", "40", "--scheme", "explicit", "--out", str(tmp_path), "--png", ""])
     c = result["columns"]
     bare, iterated, plain = c["bare-table drive"], c["drive iterated with the specimen"], c["target as drive"]
     # The specimen changes the table: the drive iterated with it on beats the bare-table drive ...
@@ -40,3 +41,7 @@ def test_iterating_with_the_specimen_beats_the_bare_table_drive(fmu, taft, cli, 
     nrmse = [r["NRMSE"] for r in result["rows"]]
     assert all(b < a for a, b in zip(nrmse, nrmse[1:])), nrmse
     assert iterated["NRMSE"] < 0.7 * plain["NRMSE"], c
+    # ... by about (1 - g) = 0.2 per iteration, as on the bare table: the specimen's mode is
+    # resolved, nothing is left uncorrected (the 0.25 Hz identification stalled at 19 % here).
+    assert all(b < 0.3 * a for a, b in zip(nrmse, nrmse[1:])), nrmse
+    assert iterated["NRMSE"] < 0.03, c
