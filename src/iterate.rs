@@ -116,6 +116,9 @@ pub struct Settings {
     pub band: (f64, f64),
     /// Frequencies where the identified coherence is below this are not corrected.
     pub min_coherence: f64,
+    /// How many times a step that made the error grow may be halved (a line search on `g`)
+    /// before the iteration stops; 0 = stop at the first growth.
+    pub halvings: usize,
 }
 
 impl Default for Settings {
@@ -127,6 +130,7 @@ impl Default for Settings {
             epsilon: 1e-3,
             band: (0.1, f64::INFINITY),
             min_coherence: 0.9,
+            halvings: 2,
         }
     }
 }
@@ -324,11 +328,14 @@ pub struct Row {
     pub limiting: Option<CapacityUse>,
     /// Peak of the drive (m/s²).
     pub drive_peak: f64,
+    /// The gain of the step that made this drive (0 for the target itself): `g`, or less after
+    /// a step that made the error grow was halved.
+    pub gain: f64,
 }
 
 impl Row {
     /// The row of `played` against the target of `tracking`.
-    fn new(iteration: usize, drive: &[f64], tracking: &Tracking, target: &[f64], played: &Played) -> Self {
+    fn new(iteration: usize, gain: f64, drive: &[f64], tracking: &Tracking, target: &[f64], played: &Played) -> Self {
         let a = &played.achieved;
         let (tau, aligned_nrmse) = tracking.delay_and_aligned_nrmse(a);
         Row {
@@ -340,6 +347,7 @@ impl Row {
             peak_error: peak_error(a, target),
             limiting: played.limiting().cloned(),
             drive_peak: crate::metrics::peak(drive),
+            gain,
         }
     }
 }
@@ -351,10 +359,15 @@ pub enum Stop {
     Iterations,
     /// The NRMSE reached the tolerance.
     Tolerance,
-    /// Iteration `at` made the error grow; the best drive is kept. `floor` tells whether the
-    /// error had reached the floor of what the table can follow (then the growth is round-off
-    /// and leakage) or not (then `H` does not describe the table: poor coherence, a nonlinearity).
+    /// Iteration `at` made the error grow (after the halvings of its step the settings allow);
+    /// the best drive is kept. `at_floor` tells whether the error had reached the floor of what
+    /// the table can follow (then the growth is round-off and leakage) or not (then `H` does not
+    /// describe the table: poor coherence, a nonlinearity).
     ErrorGrew { at: usize, at_floor: bool },
+    /// The drive of iteration `at` needs more than the table has (`exceeded`); it is not given
+    /// out, the best drive within the capacities is kept: a better replication needs a table
+    /// with more of that capacity.
+    Capacity { at: usize, exceeded: Vec<CapacityUse> },
 }
 
 impl fmt::Display for Stop {
@@ -373,6 +386,15 @@ impl fmt::Display for Stop {
                  the identified H does not describe the table well enough (poor coherence, a nonlinearity, or a \
                  changed specimen); the best drive is kept — lower the gain or identify again at the test level"
             ),
+            Stop::Capacity { at, exceeded } => {
+                let what: Vec<String> = exceeded.iter().map(ToString::to_string).collect();
+                write!(
+                    f,
+                    "the drive of iteration {at} exceeds the table's capacity: {}; it is not written — the best drive \
+                     within the capacities is kept (closer tracking needs more of that capacity)",
+                    what.join(", ")
+                )
+            }
         }
     }
 }
@@ -398,7 +420,8 @@ pub enum IterateError {
     Settings(String),
     /// The table could not play a drive.
     Table { iteration: usize, message: String },
-    /// The drive of `iteration` needs more than the table has; no drive is given out.
+    /// The target itself (iteration 0) needs more than the table has: no drive is given out
+    /// (a later drive that does is [`Stop::Capacity`]).
     Capacity { iteration: usize, exceeded: Vec<CapacityUse>, rows: Vec<Row> },
 }
 
@@ -443,6 +466,8 @@ pub fn iterate(
     let mut drive = target.to_vec();
     let mut best: Option<(usize, Vec<f64>, Played)> = None;
     let mut stop = Stop::Iterations;
+    // The gain of the step that made `drive`, and the halvings of a step left.
+    let (mut gain, mut halvings) = (0.0, settings.halvings);
     for k in 0..=settings.iterations {
         let played = table.play(&drive).map_err(|message| IterateError::Table { iteration: k, message })?;
         if played.achieved.len() != n || played.achieved.iter().any(|v| !v.is_finite()) {
@@ -454,20 +479,37 @@ pub fn iterate(
                 ),
             });
         }
-        let row = Row::new(k, &drive, &tracking, target, &played);
+        let row = Row::new(k, gain, &drive, &tracking, target, &played);
         let exceeded: Vec<CapacityUse> = played.capacities.iter().filter(|c| c.ratio() > 1.0).cloned().collect();
         rows.push(row.clone());
         if !exceeded.is_empty() {
-            return Err(IterateError::Capacity { iteration: k, exceeded, rows });
+            if k == 0 {
+                return Err(IterateError::Capacity { iteration: k, exceeded, rows });
+            }
+            stop = Stop::Capacity { at: k, exceeded };
+            break;
         }
         let best_nrmse = best.as_ref().map_or(f64::INFINITY, |(b, _, _)| rows[*b].nrmse);
         if row.nrmse > best_nrmse {
             let at_floor = best_nrmse <= 1.5 * unreachable.floor + 1e-12;
+            if !at_floor && halvings > 0 && k < settings.iterations {
+                // A line search on g: the step from the best drive went too far for this table
+                // (H identified at another level of a nonlinear table, or off somewhere), so
+                // take half of it, and keep the smaller gain from then on.
+                halvings -= 1;
+                gain /= 2.0;
+                let (_, from, _) = best.as_ref().expect("a best run before a growth");
+                drive = from.iter().zip(&drive).map(|(b, d)| b + 0.5 * (d - b)).collect();
+                continue;
+            }
             stop = Stop::ErrorGrew { at: k, at_floor };
             break;
         }
+        if k == 0 {
+            gain = settings.gain;
+        }
         let next = (k < settings.iterations && row.nrmse > settings.tolerance)
-            .then(|| update(&drive, target, &played.achieved, &filter, settings.gain));
+            .then(|| update(&drive, target, &played.achieved, &filter, gain));
         best = Some((k, std::mem::take(&mut drive), played));
         match next {
             Some(d) => drive = d,
@@ -537,9 +579,10 @@ mod tests {
         assert!(out.rows[1].nrmse < 1e-3, "{:?}", out.rows[1]);
     }
 
-    /// A drive that needs more than the table has is refused with what it exceeds.
+    /// A drive that needs more than the table has is not given out: the iteration stops, names
+    /// what it exceeds and keeps the best drive within the capacities.
     #[test]
-    fn a_drive_beyond_capacity_is_refused() {
+    fn a_drive_beyond_capacity_stops_the_iteration_with_the_limit() {
         let (dt, n) = (0.005, 1000);
         let target = windowed_target(n, dt);
         let h = exact(2, 0.5, dt, 2048);
@@ -551,19 +594,51 @@ mod tests {
             Ok(p)
         };
         let s = Settings { gain: 1.0, iterations: 3, band: (0.0, 1e9), ..Settings::default() };
-        match iterate(&mut limited, &target, dt, &h, &s) {
-            Err(IterateError::Capacity { iteration, exceeded, rows }) => {
-                assert!(iteration >= 1 && rows.len() == iteration + 1);
-                assert_eq!(exceeded[0].name, "drive");
-                let text = IterateError::Capacity { iteration, exceeded, rows }.to_string();
-                assert!(text.contains("no drive written"), "{text}");
+        let out = iterate(&mut limited, &target, dt, &h, &s).unwrap();
+        let Stop::Capacity { at, exceeded } = &out.stop else { panic!("expected a capacity stop, got {:?}", out.stop) };
+        assert!(*at >= 1 && out.rows.len() == at + 1 && out.best == at - 1, "{:?}", out.rows);
+        assert_eq!(exceeded[0].name, "drive");
+        assert!(exceeded[0].ratio() > 1.0 && out.played.limiting().unwrap().ratio() <= 1.0);
+        assert!(crate::metrics::peak(&out.drive) <= 1.68);
+        let text = out.stop.to_string();
+        assert!(text.contains("exceeds the table's capacity: drive") && text.contains("best drive"), "{text}");
+        // The target itself beyond the capacity: no drive at all.
+        let mut tight = |d: &[f64]| {
+            let mut p = table(2, 0.5)(d)?;
+            let peak = crate::metrics::peak(d);
+            p.capacities.push(CapacityUse { name: "drive".into(), unit: "m/s2".into(), peak, capacity: 0.5 });
+            Ok(p)
+        };
+        match iterate(&mut tight, &target, dt, &h, &s) {
+            Err(e @ IterateError::Capacity { iteration: 0, .. }) => {
+                assert!(e.to_string().contains("no drive written"), "{e}")
             }
-            Ok(out) => panic!("expected a capacity refusal, got {:?}", out.rows),
-            Err(e) => panic!("expected a capacity refusal, got {e}"),
+            other => panic!("expected the target to be refused, got {other:?}"),
         }
     }
 
-    /// A wrong `H` (sign flipped) makes the error grow: the iteration stops and keeps the target.
+    /// A line search on g: with an H that says the table is 1/0.3 times weaker than it is, the
+    /// effective gain is 0.8/0.3 ≈ 2.7 and the error grows by |1 − 2.7| = 1.7 per full step;
+    /// half that step (1.33: error × 0.33) converges. Without halvings it stops at once.
+    #[test]
+    fn a_step_that_makes_the_error_grow_is_halved() {
+        let (dt, n) = (0.005, 2000);
+        let target = windowed_target(n, dt);
+        let mut h = exact(3, 0.6, dt, 4096);
+        h.h.iter_mut().for_each(|v| *v *= 0.3);
+        let s = Settings { iterations: 8, band: (0.0, 1e9), epsilon: 1e-9, ..Settings::default() };
+        let stiff = iterate(&mut table(3, 0.6), &target, dt, &h, &Settings { halvings: 0, ..s.clone() }).unwrap();
+        assert_eq!(stiff.stop, Stop::ErrorGrew { at: 1, at_floor: false });
+        let out = iterate(&mut table(3, 0.6), &target, dt, &h, &s).unwrap();
+        let gains: Vec<f64> = out.rows.iter().map(|r| r.gain).collect();
+        assert_eq!(&gains[..3], &[0.0, 0.8, 0.4], "{:?}", out.rows);
+        let (first, best) = (out.rows[0].nrmse, out.rows[out.best].nrmse);
+        // Six steps of error × 1/3 after the halving.
+        assert!(best < 1e-2 * first, "{first} → {best}: {:?}", out.rows);
+    }
+
+    /// A wrong `H` (sign flipped) makes the error grow however short the step: after the two
+    /// halvings the iteration stops and keeps the target.
     #[test]
     fn a_growing_error_stops_the_iteration_and_keeps_the_best_drive() {
         let (dt, n) = (0.005, 1000);
@@ -572,7 +647,8 @@ mod tests {
         h.h.iter_mut().for_each(|v| *v = -*v);
         let s = Settings { band: (0.0, 1e9), ..Settings::default() };
         let out = iterate(&mut table(2, 0.5), &target, dt, &h, &s).unwrap();
-        assert_eq!(out.stop, Stop::ErrorGrew { at: 1, at_floor: false });
+        assert_eq!(out.stop, Stop::ErrorGrew { at: 3, at_floor: false });
+        assert_eq!(out.rows.iter().map(|r| r.gain).collect::<Vec<_>>(), [0.0, 0.8, 0.4, 0.2]);
         assert_eq!(out.best, 0);
         assert_eq!(out.drive, target);
         assert!(out.stop.to_string().contains("best drive is kept"));

@@ -1,13 +1,13 @@
-//! Drive identification and iteration on the linear model: identification against the model's
-//! own frequency response, the MTS convergence rule, and the targets on Taft.
+//! Drive identification and iteration: identification against the linear model's own frequency
+//! response, the MTS convergence rule, the targets on Taft, and the nonlinear servo-hydraulics.
 
 mod common;
 
 use dlst::case::{ModelTable, Spectra};
 use dlst::design::design;
 use dlst::identify::{identify, segment_for, Noise, RESOLUTION};
-use dlst::iterate::{iterate, Outcome, Settings};
-use dlst::params::{Layout, Params};
+use dlst::iterate::{iterate, Outcome, Settings, Stop};
+use dlst::params::{HydraulicsModel, Layout, Params};
 use dlst::plant::{Input, Output};
 use dlst::records::read_record;
 use dlst::signal::{Reference, SignalParams};
@@ -16,9 +16,18 @@ use std::f64::consts::PI;
 
 /// The Taft reference at the defaults (PGA 8 m/s², c = 5), if the record is there.
 fn taft() -> Option<Reference> {
+    taft_at(SignalParams::default().pga)
+}
+
+/// The Taft reference scaled to `pga` (m/s², c = 5).
+fn taft_at(pga: f64) -> Option<Reference> {
     let path = common::motion("RSN15_KERN_TAF021.AT2")?;
     let record = read_record(&path, None).unwrap();
-    Some(Reference::from_record(&record, &SignalParams::default()).unwrap())
+    Some(Reference::from_record(&record, &SignalParams { pga, ..SignalParams::default() }).unwrap())
+}
+
+fn nonlinear() -> Params {
+    Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() }
 }
 
 /// Identify with the library's default noise, then iterate with `settings`.
@@ -105,4 +114,41 @@ fn taft_targets_at_the_defaults() {
     for out in [&dlst, &ehst] {
         assert!(out.unreachable.floor <= out.rows[out.best].nrmse, "{:?}", out.unreachable);
     }
+}
+
+/// Nonlinear servo-hydraulics (docs/MODEL.md §10): the H identified with noise at 10 % of the
+/// test level still describes the table at the test level (the orifice law's flow gain changes
+/// little at these load pressures), so the first iterations shrink the error by close to the
+/// MTS rate 1 − g = 0.2 and Taft meets the target, raw NRMSE ≤ 5 % within 8 iterations, by a
+/// wide margin (0.04 %, near the 0.03 % floor of the first sample).
+#[test]
+fn nonlinear_hydraulics_taft_target_within_eight_iterations() {
+    let Some(reference) = taft() else { return };
+    let s = Settings { iterations: 8, ..Settings::default() };
+    let out = identify_and_iterate(&nonlinear(), &reference, &s);
+    let best = &out.rows[out.best];
+    assert!(best.iteration <= 8 && best.nrmse <= 0.05, "{best:?}");
+    for w in out.rows.windows(2).take(3) {
+        let ratio = w[1].nrmse / w[0].nrmse;
+        assert!((0.15..0.3).contains(&ratio), "iteration {}: error ratio {ratio:.3}", w[1].iteration);
+    }
+    assert!(best.nrmse < 3.0 * out.unreachable.floor, "{best:?} vs floor {:?}", out.unreachable);
+    assert!(out.played.limiting().unwrap().ratio() <= 1.0);
+}
+
+/// Where a capacity limits the iteration it says which: Taft at 12 m/s² asks
+/// the nonlinear upper valve for more than full opening once the drive is close (the spool
+/// limit), so the iteration stops there, names upper.xv and keeps the best drive that fits —
+/// which still meets the 5 % target.
+#[test]
+fn nonlinear_hydraulics_stop_at_the_spool_limit_and_keep_the_best_drive() {
+    let Some(reference) = taft_at(12.0) else { return };
+    let s = Settings { iterations: 8, ..Settings::default() };
+    let out = identify_and_iterate(&nonlinear(), &reference, &s);
+    let Stop::Capacity { at, exceeded } = &out.stop else { panic!("expected a capacity stop, got {:?}", out.stop) };
+    assert_eq!(exceeded.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["upper.xv"]);
+    assert!(exceeded[0].ratio() > 1.0 && *at == out.rows.len() - 1, "{:?}", out.rows);
+    let kept = out.played.limiting().unwrap();
+    assert!(kept.ratio() <= 1.0 && kept.ratio() > 0.95, "{kept}");
+    assert!(out.rows[out.best].nrmse <= 0.05, "{:?}", out.rows[out.best]);
 }

@@ -9,7 +9,7 @@ use crate::{figures, Fail, ModelArgs};
 use clap::Args;
 use dlst::case::{LabMetrics, ModelTable, Spectra};
 use dlst::identify::identify;
-use dlst::iterate::{iterate, IterateError, Outcome, Row, Table, Unreachable};
+use dlst::iterate::{iterate, IterateError, Outcome, Row, Settings, Table, Unreachable};
 use dlst::signal::Reference;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -26,6 +26,10 @@ pub struct IterateArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub update: UpdateArgs,
+    /// Times a step that made the error grow is halved (a line search on the gain) before the
+    /// iteration stops and keeps the best drive
+    #[arg(long, value_name = "N", default_value_t = dlst::iterate::Settings::default().halvings)]
+    pub halvings: usize,
     /// Use this frequency response (f_Hz,magnitude,phase_deg,coherence) instead of identifying
     #[arg(long, value_name = "FILE")]
     pub frf: Option<PathBuf>,
@@ -54,13 +58,14 @@ pub struct IterateArgs {
     pub model: ModelArgs,
 }
 
-const HEADER: [&str; 8] =
-    ["iteration", "E", "NRMSE", "NRMSE_aligned", "delay_s", "peak_error", "capacity_use", "drive_peak"];
+const HEADER: [&str; 9] =
+    ["iteration", "E", "NRMSE", "NRMSE_aligned", "delay_s", "peak_error", "capacity_use", "drive_peak", "gain"];
 
-/// A row of the iteration table: fractions, seconds, m/s²; the most-used capacity's share.
+/// A row of the iteration table: fractions, seconds, m/s²; the most-used capacity's share; the
+/// gain of the step that made the drive.
 fn numbers(r: &Row) -> Vec<f64> {
     let cap = r.limiting.as_ref().map_or(f64::NAN, |c| c.ratio());
-    vec![r.iteration as f64, r.e, r.nrmse, r.aligned_nrmse, r.delay, r.peak_error, cap, r.drive_peak]
+    vec![r.iteration as f64, r.e, r.nrmse, r.aligned_nrmse, r.delay, r.peak_error, cap, r.drive_peak, r.gain]
 }
 
 /// The table as text, one line per run (percent, ms).
@@ -68,15 +73,16 @@ pub fn rows_text(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "  {:>4} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
-        "iter", "E %", "NRMSE %", "aligned %", "delay ms", "peak m/s2", "most-used capacity"
+        "  {:>4} {:>5} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
+        "iter", "gain", "E %", "NRMSE %", "aligned %", "delay ms", "peak m/s2", "most-used capacity"
     );
     for r in rows {
         let cap = r.limiting.as_ref().map_or("–".into(), |c| format!("{} {:.1} %", c.name, 100.0 * c.ratio()));
         let _ = writeln!(
             out,
-            "  {:>4} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
+            "  {:>4} {:>5} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
             r.iteration,
+            if r.iteration == 0 { "–".to_string() } else { sig(r.gain, 3) },
             sig(100.0 * r.e, 4),
             sig(100.0 * r.nrmse, 4),
             sig(100.0 * r.aligned_nrmse, 4),
@@ -129,7 +135,10 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     if let Some(path) = &args.frf_out {
         crate::write_output(path, frf_csv(&response).as_bytes())?;
     }
-    let settings = args.update.settings(config.params.tvc.f0, args.iterations, args.tolerance);
+    let settings = Settings {
+        halvings: args.halvings,
+        ..args.update.settings(config.params.tvc.f0, args.iterations, args.tolerance)
+    };
     eprintln!(
         "dlst iterate: record {} ({} samples at {} s, table time), gain {}, up to {} iterations",
         source.label,

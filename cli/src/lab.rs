@@ -105,6 +105,7 @@ impl UpdateArgs {
             epsilon: self.epsilon,
             band: self.band.unwrap_or((f0, f64::INFINITY)),
             min_coherence: self.min_coherence,
+            ..Settings::default()
         }
     }
 }
