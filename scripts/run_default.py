@@ -1,14 +1,18 @@
 """Simulate DLST.fmu through fmpy, print the tracking metrics, plot target vs achieved motion.
 
-    .venv/bin/python scripts/run_default.py --fmu target/fmu/DLST.fmu [--set NAME=VALUE ...] [--png out/default.png]
+    .venv/bin/python scripts/run_default.py --fmu target/fmu/DLST.fmu [--cli target/release/dlst]
+        [--set NAME=VALUE ...] [--png out/default.png]
 
 Without --set, the FMU runs its built-in default: the synthetic Kanai-Tajimi record, DLST layout,
-strategy 1, scaled to 8 m/s^2 and compressed 5 times. Outputs are sampled at the reference's own
-sample step so that the metrics compare sample by sample.
+strategy 1, scaled to 8 m/s^2 and compressed 5 times. Every output is sampled at the reference's
+own sample step, and the metrics are the `dlst` CLI's (`dlst metrics` on the recorded outputs): the
+one implementation `dlst run` and `dlst cases` use, not a copy in Python.
 """
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 
 import fmpy
 import matplotlib
@@ -18,10 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from dlst_metrics import run_metrics  # noqa: E402
-from project import start_values  # noqa: E402
-
-OUTPUTS = ["table.a", "ref.a", "ref.a_low", "lower.a", "lower.u", "upper.u", "relative.u", "lower.F", "upper.F"]
+from project import cargo_target_dir, start_values  # noqa: E402
 
 
 def layout_name(value) -> str:
@@ -36,9 +37,23 @@ def layout_name(value) -> str:
     return names[int(value)]
 
 
+def cli_metrics(cli: str, result, settings: list) -> str:
+    """The metrics of the recorded outputs, computed by `dlst metrics` with the run's start values."""
+    with tempfile.TemporaryDirectory() as tmp:
+        run = os.path.join(tmp, "run.npy")
+        np.save(run, result)
+        flags = [f for item in settings for f in ("--set", item)]
+        p = subprocess.run([cli, "metrics", "--input", run, "--label", "DLST.fmu", *flags,
+                            "--out", os.path.join(tmp, "row.csv")], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"run_default.py: dlst metrics failed ({p.returncode}):\n{p.stderr}{p.stdout}")
+    return p.stdout
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", default="target/fmu/DLST.fmu")
+    ap.add_argument("--cli", help="the dlst binary (default: cargo's target/release/dlst)")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="FMU start value")
     ap.add_argument("--png", default="out/default.png")
     args = ap.parse_args()
@@ -54,15 +69,16 @@ def main():
     if duration <= 0:
         sys.exit("run_default.py compares a whole record with its target: use signal.source = record")
     stop = duration
+    outputs = [v.name for v in fmpy.read_model_description(args.fmu).modelVariables
+               if v.causality == "output" and v.type == "Real"]
     result = fmpy.simulate_fmu(args.fmu, start_values=start, stop_time=stop, step_size=min(1e-3, dt),
-                               output_interval=dt, output=OUTPUTS)
+                               output_interval=dt, output=outputs)
     n = int(round(stop / dt))
     result = result[:n]
     dlst = layout == "DLST"
     print(f"DLST.fmu ({layout}), {len(result)} samples over {stop:.3f} s (signal.duration), "
           f"start values {start or 'defaults'}")
-    for name, value in run_metrics(result, dlst).items():
-        print(f"  {name:22s} {value * 100:8.3f} %" if name.startswith(("E", "NRMSE")) else f"  {name:22s} {value:10.5f}")
+    print(cli_metrics(args.cli or str(cargo_target_dir() / "release" / "dlst"), result, args.set), end="")
 
     t = result["time"]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job: build DLST.fmu and simulate its built-in default excitation through fmpy,
-# printing the tracking metrics and writing out/default.png. Extra arguments go to
+# printing the tracking metrics (computed by the dlst CLI, also built here: one implementation
+# of each metric) and writing out/default.png. Extra arguments go to
 # scripts/run_default.py (e.g. --set layout=1 --set signal.file=/path/record.AT2).
 #
 # Installs only what this job needs: python3-venv and a venv with fmpy, numpy and matplotlib
@@ -19,4 +20,7 @@ sources=(Cargo.toml Cargo.lock build.rs src fmu/src fmu/Cargo.toml modelDescript
 if [ ! -f "$fmu" ] || [ -n "$(find "${sources[@]}" -newer "$fmu" -print -quit)" ]; then
   cargo run --release -p dlst-fmu -- --out "$fmu"
 fi
-.venv/bin/python scripts/run_default.py --fmu "$fmu" "$@"
+# The CLI's own check of what is newer than it (a no-op when it is up to date).
+cargo build --release -q -p dlst-cli
+cli="$(cargo metadata --format-version 1 --no-deps | .venv/bin/python -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/release/dlst"
+.venv/bin/python scripts/run_default.py --fmu "$fmu" --cli "$cli" "$@"

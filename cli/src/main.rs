@@ -157,9 +157,11 @@ and update the drive with a regularised inverse of H,
 until --iterations or --tolerance. Each run's E, NRMSE, delay-aligned NRMSE, delay, peak error and
 most-used capacity go to stderr and to --table. Frequencies the table cannot follow (below tvc.f0,
 above the loop's reach, poor coherence) are not corrected but measured: their share of the target
-and the error floor they leave are reported. If an iteration makes the error grow, the iteration
-stops and keeps the best drive, saying why; a drive that exceeds a capacity (stroke, force, flow,
-spool) is refused and none is written.
+and the error floor they leave are reported. If an iteration makes the error grow, its step is
+halved (a line search on g, --halvings times at most); if the error still grows the iteration stops
+and keeps the best drive, saying why. A drive that exceeds a capacity (stroke, force, flow, spool) is
+not written: the iteration stops, names the limit and keeps the best drive within the capacities; if
+the target itself exceeds one, no drive is written.
 
 The drive is a record in table time (time s, acceleration m/s2). Any master plays it with
 signal.file = drive.csv, signal.pga = 0, signal.compression = 1 (the drive is already scaled and
