@@ -1,7 +1,8 @@
 """Drive iteration with a specimen on the table: DLST.fmu (fmpy) coupled with an OpenSeesPy frame.
 
     .venv/bin/python scripts/iterate_with_specimen.py [--record PATH] [--iterations 5] [--gain 0.8]
-        [--masses ...] [--stiffnesses ...] [--set NAME=VALUE] [--out out/specimen] [--png FILE]
+        [--resolution 0.0625] [--noise-duration 80] [--masses ...] [--stiffnesses ...]
+        [--set NAME=VALUE] [--out out/specimen] [--png FILE]
 
 Why. A drive iterated on the bare table does not reproduce the target once a flexible specimen
 stands on it: the specimen pushes back (control–structure interaction) and changes the table's
@@ -16,7 +17,8 @@ Steps (all drives are records in table time, played with signal.pga = 0, signal.
 2. bare-table drive: `dlst iterate` on the target with the table alone (the Rust model of the same
    FMU parameters);
 3. identification with the specimen on: the noise of `dlst identify --write-noise` played through
-   the coupled FMU + OpenSees, H estimated with `dlst identify --from-run`;
+   the coupled FMU + OpenSees, H estimated with `dlst identify --from-run` at a resolution that
+   resolves the specimen's modes (see RESOLUTION);
 4. iteration with the specimen on: the coupled run of each drive, `dlst drive-update` for the next
    one; an iteration that makes the error grow stops it and the best drive is kept;
 5. side by side: the specimen-table motion with the target itself, the bare-table drive and the
