@@ -7,9 +7,9 @@ use crate::report::sig;
 use crate::run::Resolved;
 use crate::{figures, Fail, ModelArgs};
 use clap::Args;
-use dlst::case::{LabMetrics, ModelTable};
+use dlst::case::{LabMetrics, ModelTable, Spectra};
 use dlst::identify::identify;
-use dlst::iterate::{iterate, IterateError, Outcome, Row, Table, Unreachable};
+use dlst::iterate::{iterate, IterateError, Outcome, Row, Settings, Table, Unreachable};
 use dlst::signal::Reference;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -26,6 +26,10 @@ pub struct IterateArgs {
     pub tolerance: f64,
     #[command(flatten)]
     pub update: UpdateArgs,
+    /// Times a step that made the error grow is halved (a line search on the gain) before the
+    /// iteration stops and keeps the best drive
+    #[arg(long, value_name = "N", default_value_t = dlst::iterate::Settings::default().halvings)]
+    pub halvings: usize,
     /// Use this frequency response (f_Hz,magnitude,phase_deg,coherence) instead of identifying
     #[arg(long, value_name = "FILE")]
     pub frf: Option<PathBuf>,
@@ -54,13 +58,14 @@ pub struct IterateArgs {
     pub model: ModelArgs,
 }
 
-const HEADER: [&str; 8] =
-    ["iteration", "E", "NRMSE", "NRMSE_aligned", "delay_s", "peak_error", "capacity_use", "drive_peak"];
+const HEADER: [&str; 9] =
+    ["iteration", "E", "NRMSE", "NRMSE_aligned", "delay_s", "peak_error", "capacity_use", "drive_peak", "gain"];
 
-/// A row of the iteration table: fractions, seconds, m/s²; the most-used capacity's share.
+/// A row of the iteration table: fractions, seconds, m/s²; the most-used capacity's share; the
+/// gain of the step that made the drive.
 fn numbers(r: &Row) -> Vec<f64> {
     let cap = r.limiting.as_ref().map_or(f64::NAN, |c| c.ratio());
-    vec![r.iteration as f64, r.e, r.nrmse, r.aligned_nrmse, r.delay, r.peak_error, cap, r.drive_peak]
+    vec![r.iteration as f64, r.e, r.nrmse, r.aligned_nrmse, r.delay, r.peak_error, cap, r.drive_peak, r.gain]
 }
 
 /// The table as text, one line per run (percent, ms).
@@ -68,15 +73,16 @@ pub fn rows_text(rows: &[Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "  {:>4} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
-        "iter", "E %", "NRMSE %", "aligned %", "delay ms", "peak m/s2", "most-used capacity"
+        "  {:>4} {:>5} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
+        "iter", "gain", "E %", "NRMSE %", "aligned %", "delay ms", "peak m/s2", "most-used capacity"
     );
     for r in rows {
         let cap = r.limiting.as_ref().map_or("–".into(), |c| format!("{} {:.1} %", c.name, 100.0 * c.ratio()));
         let _ = writeln!(
             out,
-            "  {:>4} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
+            "  {:>4} {:>5} {:>10} {:>10} {:>10} {:>9} {:>11} {:>28}",
             r.iteration,
+            if r.iteration == 0 { "–".to_string() } else { sig(r.gain, 3) },
             sig(100.0 * r.e, 4),
             sig(100.0 * r.nrmse, 4),
             sig(100.0 * r.aligned_nrmse, 4),
@@ -129,7 +135,10 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     if let Some(path) = &args.frf_out {
         crate::write_output(path, frf_csv(&response).as_bytes())?;
     }
-    let settings = args.update.settings(config.params.tvc.f0, args.iterations, args.tolerance);
+    let settings = Settings {
+        halvings: args.halvings,
+        ..args.update.settings(config.params.tvc.f0, args.iterations, args.tolerance)
+    };
     eprintln!(
         "dlst iterate: record {} ({} samples at {} s, table time), gain {}, up to {} iterations",
         source.label,
@@ -155,6 +164,7 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     eprintln!("{}", unreachable_text(&out.unreachable));
     crate::write_output(&args.out, record_csv(dt, &out.drive).as_bytes())?;
     let lab = LabMetrics::of(&out.played.achieved, &target.a, dt);
+    let spectra = Spectra::of(&out.played.achieved, &target.a, dt);
     println!(
         "best drive: iteration {}: E {} %, NRMSE {} % (delay-aligned {} %), delay {} ms, correlation {}, PGA error {} %, \
          response spectrum within ±10 % over {} % of 0.01–5 s and {} % of 0.02–2 s",
@@ -165,8 +175,8 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
         sig(1e3 * best.delay, 4),
         sig(lab.correlation, 8),
         sig(100.0 * lab.pga_error, 4),
-        sig(100.0 * lab.spectrum_share, 4),
-        sig(100.0 * lab.spectra.share_within((0.02, 2.0)), 4),
+        sig(100.0 * spectra.share(), 4),
+        sig(100.0 * spectra.share_within((0.02, 2.0)), 4),
     );
     println!(
         "wrote {} (play it with signal.file = {}, signal.pga = 0, signal.compression = 1) and {}",
@@ -187,8 +197,8 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
             ("peak_error", best.peak_error),
             ("correlation", lab.correlation),
             ("pga_error", lab.pga_error),
-            ("spectrum_share", lab.spectrum_share),
-            ("spectrum_share_0.02-2s", lab.spectra.share_within((0.02, 2.0))),
+            ("spectrum_share", spectra.share()),
+            ("spectrum_share_0.02-2s", spectra.share_within((0.02, 2.0))),
             ("capacity_use", best.limiting.as_ref().map_or(f64::NAN, |c| c.ratio())),
             ("unreachable_share", u.share),
             ("unreachable_below", u.below),
@@ -211,7 +221,7 @@ pub fn main(args: &IterateArgs) -> Result<(), Fail> {
     if let Some(png) = &args.png {
         let first = table.play(&target.a).map_err(Fail::Model)?.achieved;
         let title = format!("drive iteration: {} (gain {})", source.label, settings.gain);
-        figures::iteration_figure(&title, &out.rows, dt, &target.a, &first, &out.played.achieved, &lab.spectra)
+        figures::iteration_figure(&title, &out.rows, dt, &target.a, &first, &out.played.achieved, &spectra)
             .save(png)
             .map_err(Fail::Model)?;
         println!("wrote {}", png.display());
