@@ -71,10 +71,23 @@ pub const INPUTS: [Input; NW] = [Input::ALow, Input::AHigh, Input::FExt, Input::
 /// Which inputs are first-order-hold (linearly interpolated) over a step.
 pub const FIRST_ORDER_HOLD: [bool; NW] = [true, true, false, false];
 
+/// How the time derivative of an output is known (an FMU's `fmi2GetRealOutputDerivatives`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rate {
+    /// Affine in the state and the inputs in both servo models (a displacement, velocity, spool
+    /// opening or pressure state, the reference): `ẏ = ∂y/∂x·f(x, w) + ∂y/∂w·ẇ` from the state
+    /// equations, exact in both.
+    Affine,
+    /// Depends on the inputs or is nonlinear in the state in the nonlinear model (accelerations,
+    /// forces, flows, valve commands, the reference): exact in the linear model, where every
+    /// output is affine in the state and the inputs, and not given by the nonlinear one.
+    Linear,
+}
+
 /// Declares [`Output`], [`NY`] and [`OUTPUTS`] from one list of `Variant = "public name", "unit",
-/// "description";` (the FMU's output variables are generated from it).
+/// "description", Rate;` (the FMU's output variables are generated from it).
 macro_rules! outputs {
-    ($( $variant:ident = $name:literal, $unit:literal, $description:literal; )+) => {
+    ($( $variant:ident = $name:literal, $unit:literal, $description:literal, $rate:ident; )+) => {
         /// Outputs of the closed loop, in the order of the FMU's output variables.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[repr(usize)]
@@ -88,40 +101,40 @@ macro_rules! outputs {
         /// Every output in order.
         pub const OUTPUTS: [Output; NY] = [$( Output::$variant, )+];
 
-        /// `(public name, unit, description)`, indexed by [`Output`].
-        const OUTPUT_INFO: [(&str, &str, &str); NY] = [$( ($name, $unit, $description), )+];
+        /// `(public name, unit, description, rate)`, indexed by [`Output`].
+        const OUTPUT_INFO: [(&str, &str, &str, Rate); NY] = [$( ($name, $unit, $description, Rate::$rate), )+];
     };
 }
 
 outputs! {
-    TableU = "table.u", "m", "displacement of the table carrying the specimen (DLST upper, or the EHST)";
-    TableV = "table.v", "m/s", "velocity of the table carrying the specimen";
-    TableA = "table.a", "m/s2", "acceleration of the table carrying the specimen";
-    RefA = "ref.a", "m/s2", "target acceleration (scaled, compressed) at the current time";
-    RefALow = "ref.a_low", "m/s2", "low-frequency part of the target (lower table)";
-    RefAHigh = "ref.a_high", "m/s2", "high-frequency part of the target";
-    LowerU = "lower.u", "m", "lower table (or EHST) displacement";
-    LowerV = "lower.v", "m/s", "lower table (or EHST) velocity";
-    LowerA = "lower.a", "m/s2", "lower table (or EHST) acceleration";
-    UpperU = "upper.u", "m", "upper table displacement (0 for the EHST)";
-    UpperV = "upper.v", "m/s", "upper table velocity (0 for the EHST)";
-    UpperA = "upper.a", "m/s2", "upper table acceleration (0 for the EHST)";
-    RelativeU = "relative.u", "m", "upper.u − lower.u: upper actuator stroke demand";
-    LowerF = "lower.F", "N", "lower actuator force A·PL (nonlinear: A·(Pa − Pb) + end cushion − friction)";
-    UpperF = "upper.F", "N", "upper actuator force A·PL (nonlinear: A·(Pa − Pb) + end cushion − friction)";
-    LowerXv = "lower.xv", "1", "lower spool opening (±1 = fully open)";
-    UpperXv = "upper.xv", "1", "upper spool opening (±1 = fully open)";
-    LowerPl = "lower.PL", "Pa", "lower load pressure (nonlinear: Pa − Pb)";
-    UpperPl = "upper.PL", "Pa", "upper load pressure (nonlinear: Pa − Pb)";
-    LowerI = "lower.I", "1", "lower valve command";
-    UpperI = "upper.I", "1", "upper valve command";
-    LowerQ = "lower.Q", "m3/s", "lower load flow Kq·xv − Kce·PL (nonlinear: (Qa + Qb)/2, orifice law)";
-    UpperQ = "upper.Q", "m3/s", "upper load flow Kq·xv − Kce·PL (nonlinear: (Qa + Qb)/2, orifice law)";
+    TableU = "table.u", "m", "displacement of the table carrying the specimen (DLST upper, or the EHST)", Affine;
+    TableV = "table.v", "m/s", "velocity of the table carrying the specimen", Affine;
+    TableA = "table.a", "m/s2", "acceleration of the table carrying the specimen", Linear;
+    RefA = "ref.a", "m/s2", "target acceleration (scaled, compressed) at the current time", Affine;
+    RefALow = "ref.a_low", "m/s2", "low-frequency part of the target (lower table)", Affine;
+    RefAHigh = "ref.a_high", "m/s2", "high-frequency part of the target", Affine;
+    LowerU = "lower.u", "m", "lower table (or EHST) displacement", Affine;
+    LowerV = "lower.v", "m/s", "lower table (or EHST) velocity", Affine;
+    LowerA = "lower.a", "m/s2", "lower table (or EHST) acceleration", Linear;
+    UpperU = "upper.u", "m", "upper table displacement (0 for the EHST)", Affine;
+    UpperV = "upper.v", "m/s", "upper table velocity (0 for the EHST)", Affine;
+    UpperA = "upper.a", "m/s2", "upper table acceleration (0 for the EHST)", Linear;
+    RelativeU = "relative.u", "m", "upper.u − lower.u: upper actuator stroke demand", Affine;
+    LowerF = "lower.F", "N", "lower actuator force A·PL (nonlinear: A·(Pa − Pb) + end cushion − friction)", Linear;
+    UpperF = "upper.F", "N", "upper actuator force A·PL (nonlinear: A·(Pa − Pb) + end cushion − friction)", Linear;
+    LowerXv = "lower.xv", "1", "lower spool opening (±1 = fully open)", Affine;
+    UpperXv = "upper.xv", "1", "upper spool opening (±1 = fully open)", Affine;
+    LowerPl = "lower.PL", "Pa", "lower load pressure (nonlinear: Pa − Pb)", Affine;
+    UpperPl = "upper.PL", "Pa", "upper load pressure (nonlinear: Pa − Pb)", Affine;
+    LowerI = "lower.I", "1", "lower valve command", Linear;
+    UpperI = "upper.I", "1", "upper valve command", Linear;
+    LowerQ = "lower.Q", "m3/s", "lower load flow Kq·xv − Kce·PL (nonlinear: (Qa + Qb)/2, orifice law)", Linear;
+    UpperQ = "upper.Q", "m3/s", "upper load flow Kq·xv − Kce·PL (nonlinear: (Qa + Qb)/2, orifice law)", Linear;
     // Appended in the second round (FMU value references are append-only).
-    LowerPa = "lower.Pa", "Pa", "lower chamber a pressure (linear model: (Ps + Pr)/2 + PL/2)";
-    LowerPb = "lower.Pb", "Pa", "lower chamber b pressure (linear model: (Ps + Pr)/2 − PL/2)";
-    UpperPa = "upper.Pa", "Pa", "upper chamber a pressure (linear model: (Ps + Pr)/2 + PL/2)";
-    UpperPb = "upper.Pb", "Pa", "upper chamber b pressure (linear model: (Ps + Pr)/2 − PL/2)";
+    LowerPa = "lower.Pa", "Pa", "lower chamber a pressure (linear model: (Ps + Pr)/2 + PL/2)", Affine;
+    LowerPb = "lower.Pb", "Pa", "lower chamber b pressure (linear model: (Ps + Pr)/2 − PL/2)", Affine;
+    UpperPa = "upper.Pa", "Pa", "upper chamber a pressure (linear model: (Ps + Pr)/2 + PL/2)", Affine;
+    UpperPb = "upper.Pb", "Pa", "upper chamber b pressure (linear model: (Ps + Pr)/2 − PL/2)", Affine;
 }
 
 impl Output {
@@ -138,6 +151,11 @@ impl Output {
     /// What the output is.
     pub fn description(self) -> &'static str {
         OUTPUT_INFO[self as usize].2
+    }
+
+    /// How its time derivative is known.
+    pub fn rate(self) -> Rate {
+        OUTPUT_INFO[self as usize].3
     }
 }
 

@@ -3,13 +3,14 @@
 //!
 //! Each call to `advance(h)` is cut at the record's sample times and each piece is integrated
 //! exactly ([`crate::lti`]), so a run gives the same result however it is cut into steps.
-//! `F_ext` and `a_in` are held constant over a step from the value set before it (zero-order hold).
+//! `F_ext` and `a_in` are [`Ramp`]s from the time they are set: held (zero-order hold) unless a
+//! rate is given, then integrated as ramps, exactly in the linear model.
 
 use crate::design::Design;
 use crate::hydraulics::Chambers;
 use crate::lti::{Discrete, EigenError, LinearSystem};
 use crate::params::{HydraulicsModel, Params};
-use crate::plant::{ClosedLoop, Input, Output, State, FIRST_ORDER_HOLD, NW, NX, NY};
+use crate::plant::{ClosedLoop, Input, Output, Rate, State, FIRST_ORDER_HOLD, NW, NX, NY};
 use crate::signal::{Parts, Reference};
 use nalgebra::Complex;
 use std::sync::Arc;
@@ -25,6 +26,45 @@ pub enum Excitation {
     Parts(Arc<Parts>),
     /// `a_in` streamed step by step and split causally at `f_split` (Hz).
     Stream { f_split: f64 },
+}
+
+/// The inputs a master sets (`F_ext`, `a_in`), each a [`Ramp`]; the others are the record's.
+pub const RAMPED: [Input; 2] = [Input::FExt, Input::AIn];
+
+/// An input a master sets, from the time `since` (s, simulation time) it was set: the ramp
+/// `value + rate·(t − since)` until it is set again. With `rate = 0` it is held (zero-order hold)
+/// and its value is `value` itself, to the bit. A master that knows the input's derivative at a
+/// communication point (FMI's input derivatives) gives it as the rate: over a step the input is
+/// then first-order, which the linear model integrates exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ramp {
+    pub value: f64,
+    /// Rate (unit of the input per second).
+    pub rate: f64,
+    pub since: f64,
+}
+
+impl Ramp {
+    /// A held value.
+    pub fn held(value: f64) -> Ramp {
+        Ramp { value, rate: 0.0, since: 0.0 }
+    }
+
+    /// The value at time `t`.
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        if self.rate == 0.0 {
+            self.value
+        } else {
+            self.value + self.rate * (t - self.since)
+        }
+    }
+
+    /// The same input function: equal to the bit (a held value's `since` does not matter).
+    fn same(&self, other: &Ramp) -> bool {
+        let bits = |r: &Ramp| (r.value.to_bits(), r.rate.to_bits(), if r.rate == 0.0 { 0 } else { r.since.to_bits() });
+        bits(self) == bits(other)
+    }
 }
 
 /// Low mantissa bits cleared from a step length before it is discretised: steps that differ
@@ -94,6 +134,19 @@ impl Samples {
             }
             Err(v) => (v, v),
         }
+    }
+
+    /// The rates of both parts at `t` (1/s): the slope of the segment ahead of `t` (a sample time
+    /// within [`BOUNDARY_SNAP`] counts as reached), 0 outside the record.
+    fn slope(&self, t: f64) -> (f64, f64) {
+        let (dt, n) = (self.dt(), self.len());
+        let k = floor(t / dt + BOUNDARY_SNAP);
+        if !(k >= 0.0 && k < n as f64) {
+            return (0.0, 0.0);
+        }
+        let k = k as usize;
+        let ((l0, h0), (l1, h1)) = (self.get(k), self.get(k + 1));
+        ((l1 - l0) / dt, (h1 - h0) / dt)
     }
 
     /// `N·dt` (as [`Reference::duration`]).
@@ -211,6 +264,23 @@ struct Exact {
     /// end, then the constant 1 of the outputs' offsets.
     z: [f64; Z_LEN],
     cache: Vec<Discrete>,
+    /// The same step lengths' discretisations for pieces over which `F_ext` or `a_in` ramps:
+    /// their `Γ₁` columns from an exponential with every input first-order hold, the rest those
+    /// of `cache`, so that held inputs are integrated to the bit as without any ramp.
+    ramped: Vec<Discrete>,
+}
+
+/// The index in `cache` of the discretisation over `h`, made by `make` if it is not there (the
+/// oldest is dropped when the cache is full).
+fn cached(cache: &mut Vec<Discrete>, h: f64, make: impl FnOnce() -> Discrete) -> usize {
+    if let Some(i) = cache.iter().position(|d| d.h == h) {
+        return i;
+    }
+    if cache.len() == CACHE_SIZE {
+        cache.remove(0);
+    }
+    cache.push(make());
+    cache.len() - 1
 }
 
 impl Exact {
@@ -221,7 +291,7 @@ impl Exact {
         let outputs = OutputRows::new(&sys, &cl.output_offset());
         let mut z = [0.0; Z_LEN];
         z[n + NW] = 1.0;
-        Exact { sys, outputs, n, z, cache: Vec::with_capacity(CACHE_SIZE) }
+        Exact { sys, outputs, n, z, cache: Vec::with_capacity(CACHE_SIZE), ramped: Vec::new() }
     }
 
     /// The inputs part of `z`.
@@ -245,25 +315,33 @@ impl Exact {
             Some(h) if (piece - h).abs() <= roundoff => h,
             _ => piece,
         });
-        let idx = match self.cache.iter().position(|d| d.h == h) {
-            Some(i) => i,
-            None => {
-                if self.cache.len() == CACHE_SIZE {
-                    self.cache.remove(0);
-                }
-                self.cache.push(self.sys.discretize(h, &FIRST_ORDER_HOLD));
-                self.cache.len() - 1
-            }
-        };
+        let idx = cached(&mut self.cache, h, || self.sys.discretize(h, &FIRST_ORDER_HOLD));
         let w0 = self.w();
         let mut dw = [0.0; NW];
         for ((d, a), b) in dw.iter_mut().zip(&w1).zip(&w0) {
             *d = a - b;
         }
+        let ramps = RAMPED.iter().any(|&i| dw[i as usize] != 0.0);
+        let discrete = if ramps {
+            let held = &self.cache[idx];
+            let sys = &self.sys;
+            let j = cached(&mut self.ramped, h, || {
+                let mut d = sys.discretize(h, &[true; NW]);
+                d.phi.copy_from(&held.phi);
+                d.gamma0.copy_from(&held.gamma0);
+                for i in (0..NW).filter(|&i| FIRST_ORDER_HOLD[i]) {
+                    d.gamma1.set_column(i, &held.gamma1.column(i));
+                }
+                d
+            });
+            &self.ramped[j]
+        } else {
+            &self.cache[idx]
+        };
         let n = self.n;
         let mut x = [0.0; NX];
         x[..n].copy_from_slice(&self.z[..n]);
-        self.cache[idx].step_into(&x[..n], &w0, &dw, &mut self.z[..n]);
+        discrete.step_into(&x[..n], &w0, &dw, &mut self.z[..n]);
         self.set_w(w1);
     }
 }
@@ -297,6 +375,50 @@ struct Rk4 {
     packed: Vec<f64>,
     /// Why the integration stopped (a chamber volume ≤ 0), with the time.
     fault: Option<String>,
+    /// Per output, the nonzero gains `∂y/∂x` and `∂y/∂w` of those affine in both
+    /// ([`Rate::Affine`], [`Simulation::output_rate`]).
+    gains: Vec<Gains>,
+}
+
+/// `(∂y/∂x by state, ∂y/∂w by input index)` of one output, nonzero entries.
+type Gains = (Vec<(State, f64)>, Vec<(usize, f64)>);
+
+/// [`Rk4::gains`], probed with unit changes of each state and input from rest: exact for the
+/// affine outputs (their differences are exact, e.g. a pressure state of 10⁷ Pa plus 1 Pa).
+fn affine_gains(cl: &ClosedLoop<Chambers>, states: &[State]) -> Vec<Gains> {
+    let (rest, w0) = (cl.rest(), [0.0; NW]);
+    let y0 = cl.eval(&rest, &w0).1;
+    let probe = |x: &[f64; NX], w: &[f64; NW]| {
+        let y = cl.eval(x, w).1;
+        std::array::from_fn::<f64, NY, _>(|i| y[i] - y0[i])
+    };
+    let by_state: Vec<(State, [f64; NY])> = states
+        .iter()
+        .map(|&s| {
+            let mut x = rest;
+            x[s as usize] += 1.0;
+            (s, probe(&x, &w0))
+        })
+        .collect();
+    let by_input: Vec<[f64; NY]> = (0..NW)
+        .map(|j| {
+            let mut w = w0;
+            w[j] = 1.0;
+            probe(&rest, &w)
+        })
+        .collect();
+    crate::plant::OUTPUTS
+        .iter()
+        .map(|&o| {
+            let i = o as usize;
+            if o.rate() != Rate::Affine {
+                return (Vec::new(), Vec::new());
+            }
+            let states = by_state.iter().map(|(s, d)| (*s, d[i])).filter(|e| e.1 != 0.0).collect();
+            let inputs = by_input.iter().enumerate().map(|(j, d)| (j, d[i])).filter(|e| e.1 != 0.0).collect();
+            (states, inputs)
+        })
+        .collect()
 }
 
 /// The chamber-pressure states, floored at 0 Pa after each step (docs/MODEL.md §10: a chamber
@@ -313,8 +435,20 @@ impl Rk4 {
             None => bound,
         };
         let states = cl.states();
-        let mut r =
-            Rk4 { states, sys, h, base: rest, t_base: 0.0, x: rest, y: [0.0; NY], packed: Vec::new(), fault: None, cl };
+        let gains = affine_gains(&cl, &states);
+        let mut r = Rk4 {
+            states,
+            sys,
+            h,
+            base: rest,
+            t_base: 0.0,
+            x: rest,
+            y: [0.0; NY],
+            packed: Vec::new(),
+            fault: None,
+            gains,
+            cl,
+        };
         r.pack();
         r
     }
@@ -399,7 +533,8 @@ pub struct Simulation {
     /// `None` when streaming.
     record: Option<Samples>,
     t: f64,
-    held: [f64; NW],
+    /// The inputs a master sets, indexed by [`Input`] (the record parts' entries are unused).
+    ramps: [Ramp; NW],
     engine: Engine,
 }
 
@@ -420,7 +555,7 @@ impl Simulation {
                 record.as_ref().map(Samples::dt),
             ))),
         };
-        let mut sim = Simulation { record, t: 0.0, held: [0.0; NW], engine };
+        let mut sim = Simulation { record, t: 0.0, ramps: [Ramp::default(); NW], engine };
         sim.refresh_inputs();
         sim
     }
@@ -470,12 +605,13 @@ impl Simulation {
         }
     }
 
-    /// Restores a state saved with [`Self::state`] at time `t`; `false` if it does not fit.
-    pub fn restore(&mut self, t: f64, state: &[f64], f_ext: f64, a_in: f64) -> bool {
-        self.held[Input::FExt as usize] = f_ext;
-        self.held[Input::AIn as usize] = a_in;
+    /// Restores a state saved with [`Self::state`] at time `t`, with the inputs `f_ext` and
+    /// `a_in`; `false` if it does not fit.
+    pub fn restore(&mut self, t: f64, state: &[f64], f_ext: Ramp, a_in: Ramp) -> bool {
+        self.ramps[Input::FExt as usize] = f_ext;
+        self.ramps[Input::AIn as usize] = a_in;
         let record = &self.record;
-        let held = self.held;
+        let held = self.ramps;
         match &mut self.engine {
             Engine::Exact(e) => {
                 if state.len() != e.n {
@@ -508,8 +644,13 @@ impl Simulation {
 
     /// The external force (N) and streamed reference (m/s²) held from now on.
     pub fn set_inputs(&mut self, f_ext: f64, a_in: f64) {
+        self.set_ramps(Ramp::held(f_ext), Ramp::held(a_in));
+    }
+
+    /// The external force (N) and streamed reference (m/s²) from now on, as ramps.
+    pub fn set_ramps(&mut self, f_ext: Ramp, a_in: Ramp) {
         let new = [(Input::FExt as usize, f_ext), (Input::AIn as usize, a_in)];
-        if new.iter().all(|&(i, v)| self.held[i].to_bits() == v.to_bits()) {
+        if new.iter().all(|(i, r)| self.ramps[*i].same(r)) {
             return;
         }
         if let Engine::Rk4(r) = &mut self.engine {
@@ -518,15 +659,15 @@ impl Simulation {
             r.t_base = self.t;
             r.pack();
         }
-        for (i, v) in new {
-            self.held[i] = v;
+        for (i, r) in new {
+            self.ramps[i] = r;
         }
         self.refresh_inputs();
     }
 
-    /// The value of a held input (`F_ext`, `a_in`) over the next step.
+    /// The value of an input a master sets (`F_ext`, `a_in`) now.
     pub fn input(&self, input: Input) -> f64 {
-        self.held[input as usize]
+        self.ramps[input as usize].at(self.t)
     }
 
     /// `∂y/∂w_input` at the current instant, indexed by [`Output`]: how much each output moves
@@ -582,7 +723,7 @@ impl Simulation {
             match &mut self.engine {
                 Engine::Exact(e) => e.segment(self.t, end, last.then_some(h), w1),
                 Engine::Rk4(r) => {
-                    let (record, held) = (&self.record, self.held);
+                    let (record, held) = (&self.record, self.ramps);
                     let (origin, boundary) = match record {
                         Some(rec) => {
                             let dt = rec.dt();
@@ -622,9 +763,50 @@ impl Simulation {
         }
     }
 
-    /// Inputs at time `t`: the record parts interpolated (zero after the record), the held rest.
+    /// Inputs at time `t`: the record parts interpolated (zero after the record), the ramps' values.
     fn inputs_at(&self, t: f64) -> [f64; NW] {
-        inputs_at(&self.record, self.held, t)
+        inputs_at(&self.record, self.ramps, t)
+    }
+
+    /// Rates of the inputs now (per second): the record parts' slopes ahead, the ramps' rates.
+    fn input_rates(&self) -> [f64; NW] {
+        let mut r = self.ramps.map(|r| r.rate);
+        if let Some(record) = &self.record {
+            (r[Input::ALow as usize], r[Input::AHigh as usize]) = record.slope(self.t);
+        }
+        r
+    }
+
+    /// The time derivative of output `o` now, along the trajectory ahead (the record's segment
+    /// ahead, the ramps' rates): `None` where the model does not give it exactly
+    /// ([`Output::rate`]). The linear loop gives every output's, `ẏ = C·(A·x + B·w) + D·ẇ`; the
+    /// nonlinear one those affine in the state and the inputs ([`Rate::Affine`]),
+    /// `ẏ = ∂y/∂x·f(x, w) + ∂y/∂w·ẇ` with constant gains.
+    pub fn output_rate(&self, o: Output) -> Option<f64> {
+        let rates = self.input_rates();
+        match &self.engine {
+            Engine::Exact(e) => {
+                let (sys, n, z) = (&e.sys, e.n, &e.z);
+                let w = &z[n..n + NW];
+                let mut y = 0.0;
+                for j in 0..n {
+                    let c = sys.c[(o as usize, j)];
+                    if c != 0.0 {
+                        let dx: f64 = (0..n).map(|k| sys.a[(j, k)] * z[k]).sum::<f64>()
+                            + (0..NW).map(|k| sys.b[(j, k)] * w[k]).sum::<f64>();
+                        y += c * dx;
+                    }
+                }
+                Some(y + (0..NW).map(|k| sys.d[(o as usize, k)] * rates[k]).sum::<f64>())
+            }
+            Engine::Rk4(r) if o.rate() == Rate::Affine => {
+                let dx = r.cl.eval(&r.x, &self.inputs_at(self.t)).0;
+                let (states, inputs) = &r.gains[o as usize];
+                let from_states: f64 = states.iter().map(|&(s, c)| c * dx[s as usize]).sum();
+                Some(from_states + inputs.iter().map(|&(i, c)| c * rates[i]).sum::<f64>())
+            }
+            Engine::Rk4(_) => None,
+        }
     }
 
     /// Output `o` at the current time (with the inputs held now).
@@ -682,10 +864,13 @@ impl Simulation {
     }
 }
 
-/// Inputs at time `t`: the record parts interpolated (zero after the record), `held` the rest.
+/// Inputs at time `t`: the record parts interpolated (zero after the record), the `ramps` values.
 #[inline]
-fn inputs_at(record: &Option<Samples>, held: [f64; NW], t: f64) -> [f64; NW] {
-    let mut w = held;
+fn inputs_at(record: &Option<Samples>, ramps: [Ramp; NW], t: f64) -> [f64; NW] {
+    let mut w = [0.0; NW];
+    for i in RAMPED {
+        w[i as usize] = ramps[i as usize].at(t);
+    }
     if let Some(r) = record {
         (w[Input::ALow as usize], w[Input::AHigh as usize]) = r.interpolate(t);
     }

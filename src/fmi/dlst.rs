@@ -3,8 +3,16 @@
 //! the simulation with the inputs held over the step and runs the [`Monitor`]'s checks.
 //!
 //! Inputs are **held** (zero-order hold) over a communication step, from the values set before
-//! `fmi2DoStep`; the record reference is interpolated linearly between its samples (docs/MODEL.md §4)
-//! independently of the communication step.
+//! `fmi2DoStep`, unless the master gives their derivatives (`fmi2SetRealInputDerivatives`): then
+//! each is a [`Ramp`] from the communication point it was set at. The record reference is
+//! interpolated linearly between its samples (docs/MODEL.md §4) independently of the
+//! communication step.
+//!
+//! An input's derivative holds until it is set again, or until the input's value is set at a
+//! later communication point without a new derivative: a master that sets only values gets the
+//! zero-order hold, whichever order it calls the two setters in at one communication point. Value
+//! and derivative are part of the FMU state (saved, restored and serialised with it);
+//! `fmi2Reset` clears them.
 
 use super::bytes::Reader;
 use super::variables::{by_vr, guid, variables, Access, InputSlot};
@@ -14,7 +22,8 @@ use crate::case::UNSTABLE_REMEDIES;
 use crate::config::{prepare, Config, Prepared};
 use crate::eng::eng;
 use crate::files::read_short_text;
-use crate::plant::NX;
+use crate::plant::{Rate, NX, OUTPUTS};
+use crate::sim::Ramp;
 use crate::records::{Fingerprint, G};
 use model_description::default_initial;
 use std::path::{Path, PathBuf};
@@ -97,8 +106,11 @@ pub struct DlstFmu {
     /// Stop time of the experiment, if `fmi2SetupExperiment` defined one (compared with the
     /// record's duration at initialisation).
     stop_time: Option<f64>,
-    f_ext: f64,
-    a_in: f64,
+    f_ext: Ramp,
+    a_in: Ramp,
+    /// Per [`InputSlot`], whether its derivative was set at the current communication point
+    /// (then setting its value keeps the derivative; else the value is held).
+    rate_set: [bool; 2],
     /// Running peaks of the actuator capacity checks.
     peaks: Peaks,
     /// Why the baked default of `signal.file` could not be read ([`baked_motion`]), reported by
@@ -122,7 +134,7 @@ impl DlstFmu {
             return Err(e.clone());
         }
         let mut p = prepare(&self.config, self.resources.as_deref())?;
-        p.sim.set_inputs(self.f_ext, self.a_in);
+        p.sim.set_ramps(self.f_ext, self.a_in);
         let monitor = Monitor::new(&p);
         self.prepared = Some((p, monitor));
         Ok(())
@@ -146,17 +158,34 @@ impl DlstFmu {
         match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
             Access::RealParam { get, .. } => Ok(get(&self.config)),
             Access::Calculated(get) => Ok(get(self.prepared()?)),
-            Access::Input(InputSlot::FExt) => Ok(self.f_ext),
-            Access::Input(InputSlot::AIn) => Ok(self.a_in),
+            Access::Input(slot) => {
+                let now = self.now();
+                Ok(self.input_mut(*slot).at(now))
+            }
             Access::Peak(i) => Ok(self.peaks.values[*i]),
             _ => Err(unexpected(vr)),
         }
     }
 
-    fn input_mut(&mut self, slot: InputSlot) -> &mut f64 {
+    fn input_mut(&mut self, slot: InputSlot) -> &mut Ramp {
         match slot {
             InputSlot::FExt => &mut self.f_ext,
             InputSlot::AIn => &mut self.a_in,
+        }
+    }
+
+    /// The simulation's time (0 before it is prepared): where an input set now starts.
+    fn now(&self) -> f64 {
+        self.prepared.as_ref().map_or(0.0, |(p, _)| p.sim.time())
+    }
+
+    /// Changes input `slot` and passes the inputs on to a prepared simulation.
+    fn set_input(&mut self, slot: InputSlot, change: impl FnOnce(&mut Ramp, f64, bool)) {
+        let (now, rate_set) = (self.now(), self.rate_set[slot as usize]);
+        change(self.input_mut(slot), now, rate_set);
+        let (f, a) = (self.f_ext, self.a_in);
+        if let Some((p, _)) = &mut self.prepared {
+            p.sim.set_ramps(f, a);
         }
     }
 }
@@ -208,8 +237,19 @@ impl Model for DlstFmu {
             Some(Err(e)) => baked_error = Some(e),
             _ => {}
         }
-        let (f_ext, a_in, peaks) = (0.0, 0.0, Peaks::default());
-        DlstFmu { config, resources, prepared: None, start_time: 0.0, stop_time: None, f_ext, a_in, peaks, baked_error }
+        let (f_ext, a_in, peaks) = (Ramp::default(), Ramp::default(), Peaks::default());
+        DlstFmu {
+            config,
+            resources,
+            prepared: None,
+            start_time: 0.0,
+            stop_time: None,
+            f_ext,
+            a_in,
+            rate_set: [false; 2],
+            peaks,
+            baked_error,
+        }
     }
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
@@ -234,11 +274,9 @@ impl Model for DlstFmu {
                 Ok(())
             }),
             Access::Input(slot) => {
-                *self.input_mut(*slot) = v;
-                let (f, a) = (self.f_ext, self.a_in);
-                if let Some((p, _)) = &mut self.prepared {
-                    p.sim.set_inputs(f, a);
-                }
+                self.set_input(*slot, |r, now, rate_set| {
+                    *r = Ramp { value: v, rate: if rate_set { r.rate } else { 0.0 }, since: now }
+                });
                 Ok(())
             }
             _ => Err(unexpected(vr)),
@@ -335,12 +373,14 @@ impl Model for DlstFmu {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
         self.prepared().map_err(StepError::Error)?;
         let (f_ext, a_in, start_time) = (self.f_ext, self.a_in, self.start_time);
+        // A derivative set before this step holds for the next ones, a value set later does not.
+        self.rate_set = [false; 2];
         let (p, monitor) = self.prepared.as_mut().expect("prepared above");
         let (t0, n) = (p.sim.time(), p.sim.state().len());
         let mut x0 = [0.0; NX + 1];
         x0[..n].copy_from_slice(p.sim.state());
         let peaks0 = self.peaks.clone();
-        p.sim.set_inputs(f_ext, a_in);
+        p.sim.set_ramps(f_ext, a_in);
         // Peaks and warnings at every record sample the step passes (issue #16 item 7), so they
         // are the same for any communication step; the watchdog also at the step's end.
         let mut warnings = Vec::new();
@@ -394,6 +434,31 @@ impl Model for DlstFmu {
         Ok(())
     }
 
+    fn set_input_derivative(&mut self, vr: u32, rate: f64) -> Result<(), String> {
+        let Some(&Access::Input(slot)) = by_vr(vr).map(|v| &v.access) else { return Err(unexpected(vr)) };
+        self.rate_set[slot as usize] = true;
+        self.set_input(slot, |r, now, _| *r = Ramp { value: r.at(now), rate, since: now });
+        Ok(())
+    }
+
+    /// From the physics ([`crate::sim::Simulation::output_rate`]); the running peaks have none.
+    fn output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        match by_vr(vr).map(|v| &v.access) {
+            Some(&Access::Output(o)) => self.prepared()?.sim.output_rate(o).ok_or_else(|| {
+                let affine: Vec<&str> = OUTPUTS.iter().filter(|o| o.rate() == Rate::Affine).map(|o| o.name()).collect();
+                format!(
+                    "the nonlinear servo model (hydraulics = 2) gives no exact derivative of this output; it gives \
+                     those of {} (with hydraulics = 1 every output has one)",
+                    affine.join(", ")
+                )
+            }),
+            Some(Access::Peak(_)) => {
+                Err("a running peak has no derivative (it changes only at the samples that raise it)".into())
+            }
+            _ => Err(unexpected(vr)),
+        }
+    }
+
     /// Capacity warnings are given once per instance, also across rollbacks of an iterative
     /// master (the restored peaks are those of the restored time, the warnings already given stay
     /// given).
@@ -421,8 +486,12 @@ impl Model for DlstFmu {
             }
         }
         out.extend(self.start_time.to_le_bytes());
-        out.extend(self.f_ext.to_le_bytes());
-        out.extend(self.a_in.to_le_bytes());
+        for r in [self.f_ext, self.a_in] {
+            for v in [r.value, r.rate, r.since] {
+                out.extend(v.to_le_bytes());
+            }
+        }
+        out.extend(self.rate_set.map(u8::from));
         for v in self.peaks.values {
             out.extend(v.to_le_bytes());
         }
@@ -467,7 +536,12 @@ impl Model for DlstFmu {
             }
         }
         config.validate()?;
-        let (start_time, f_ext, a_in) = (r.finite("start time")?, r.finite("F_ext")?, r.finite("a_in")?);
+        let start_time = r.finite("start time")?;
+        let mut ramp = |name| -> Result<Ramp, String> {
+            Ok(Ramp { value: r.finite(name)?, rate: r.finite(name)?, since: r.finite(name)? })
+        };
+        let (f_ext, a_in) = (ramp("F_ext")?, ramp("a_in")?);
+        let rate_set = [r.flag("F_ext derivative set")?, r.flag("a_in derivative set")?];
         let mut peaks = Peaks::default();
         for v in &mut peaks.values {
             *v = r.finite("peak")?;
@@ -481,6 +555,7 @@ impl Model for DlstFmu {
             stop_time: None,
             f_ext,
             a_in,
+            rate_set,
             peaks,
             baked_error: None,
         };

@@ -460,28 +460,36 @@ pub unsafe fn get_directional_derivative<M: Model>(
     })
 }
 
-/// Refused: the model does not interpolate inputs ([`Capabilities`]).
+/// The derivatives of inputs at the current communication point (refused when the model does
+/// not interpolate inputs, [`Capabilities`](super::Capabilities)).
 pub unsafe fn set_real_input_derivatives<M: Model>(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
 ) -> fmi2Status {
     let func = Func::SetRealInputDerivatives;
-    call::<M>(c, func, |inst| inst.unsupported(func))
+    call::<M>(c, func, |inst| match (slice(vr, nvr), slice(order, nvr), slice(value, nvr)) {
+        (Some(vrs), Some(orders), Some(values)) => inst.set_real_input_derivatives(vrs, orders, values),
+        _ => inst.fail(func, NULL_ARRAY),
+    })
 }
 
-/// Refused: the model provides no output derivatives ([`Capabilities`]).
+/// The derivatives of outputs at the current time (refused when the model provides none,
+/// [`Capabilities`](super::Capabilities)).
 pub unsafe fn get_real_output_derivatives<M: Model>(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
 ) -> fmi2Status {
     let func = Func::GetRealOutputDerivatives;
-    call::<M>(c, func, |inst| inst.unsupported(func))
+    call::<M>(c, func, |inst| match (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) {
+        (Some(vrs), Some(orders), Some(out)) => inst.get_real_output_derivatives(vrs, orders, out),
+        _ => inst.fail(func, NULL_ARRAY),
+    })
 }
 
 /// `noSetFMUStatePriorToCurrentPoint` is not needed: nothing is buffered per step.

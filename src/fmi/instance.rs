@@ -502,6 +502,76 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// `fmi2SetRealInputDerivatives`: first derivatives of inputs, all checked before any is set
+    /// (the same rules as `fmi2SetReal`'s, and order 1: the FMU interpolates inputs as ramps).
+    pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi2Status {
+        let func = Func::SetRealInputDerivatives;
+        if !M::CAPABILITIES.interpolate_inputs {
+            return self.unsupported(func);
+        }
+        let state = self.phase.state;
+        for ((&vr, &order), &v) in vrs.iter().zip(orders).zip(values) {
+            let Some(info) = M::var_info(vr, VarType::Real) else {
+                return self.fail(func, &format!("unknown Real value reference {vr}"));
+            };
+            let name = info.name;
+            let refusal = if info.causality != Causality::Input {
+                Some("is not a Real input: only inputs have derivatives to set".to_string())
+            } else if !may_set(state, &info) {
+                Some(format!("may not be set in state {state}: {}", set_rule(state)))
+            } else if order < 1 {
+                Some(format!("order {order}: orders start at 1 (order 0 is the value itself, set by fmi2SetReal)"))
+            } else if order > 1 {
+                Some(format!(
+                    "order {order}: this FMU interpolates inputs to first order only (order 1: a ramp over the step)"
+                ))
+            } else if !v.is_finite() {
+                Some(format!("derivative {v} is not a finite number"))
+            } else {
+                None
+            };
+            if let Some(why) = refusal {
+                return self.fail(func, &format!("{name} (value reference {vr}) {why}"));
+            }
+        }
+        for (&vr, &v) in vrs.iter().zip(values) {
+            if let Err(e) = self.model.set_input_derivative(vr, v) {
+                let name = M::var_info(vr, VarType::Real).map_or("?", |i| i.name);
+                return self.fail(func, &format!("{name} (value reference {vr}): {e}"));
+            }
+        }
+        fmi2OK
+    }
+
+    /// `fmi2GetRealOutputDerivatives` of outputs up to `maxOutputDerivativeOrder`.
+    pub fn get_real_output_derivatives(&mut self, vrs: &[u32], orders: &[i32], out: &mut [f64]) -> fmi2Status {
+        let func = Func::GetRealOutputDerivatives;
+        let max = M::CAPABILITIES.max_output_derivative_order;
+        if max == 0 {
+            return self.unsupported(func);
+        }
+        for ((&vr, &order), o) in vrs.iter().zip(orders).zip(out) {
+            let Some(info) = M::var_info(vr, VarType::Real) else {
+                return self.fail(func, &format!("unknown Real value reference {vr}"));
+            };
+            let name = info.name;
+            if info.causality != Causality::Output {
+                return self.fail(func, &format!("{name} (value reference {vr}) is not a Real output"));
+            }
+            if order < 1 || order as u32 > max {
+                let text = format!(
+                    "{name} (value reference {vr}): order {order} is not one of 1 … {max} (maxOutputDerivativeOrder;                      order 0 is the value itself, read by fmi2GetReal)"
+                );
+                return self.fail(func, &text);
+            }
+            match self.model.output_derivative(vr) {
+                Ok(v) => *o = v,
+                Err(e) => return self.fail(func, &format!("{name} (value reference {vr}): {e}")),
+            }
+        }
+        fmi2OK
+    }
+
     /// `fmi2Terminated`: the last step ended the run.
     pub fn terminated(&self) -> bool {
         self.terminated

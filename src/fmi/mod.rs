@@ -89,7 +89,7 @@ pub struct Experiment {
 pub struct Capabilities {
     /// `providesDirectionalDerivative`: `fmi2GetDirectionalDerivative`.
     pub directional_derivative: bool,
-    /// `canInterpolateInputs`: `fmi2SetRealInputDerivatives`.
+    /// `canInterpolateInputs`: `fmi2SetRealInputDerivatives` of order 1 (inputs as ramps).
     pub interpolate_inputs: bool,
     /// `maxOutputDerivativeOrder`: `fmi2GetRealOutputDerivatives` up to this order.
     pub max_output_derivative_order: u32,
@@ -150,6 +150,19 @@ pub trait Model: Clone + Send + 'static {
         _out: &mut [f64],
     ) -> Result<(), String> {
         Err("this model provides no directional derivatives".into())
+    }
+    /// `fmi2SetRealInputDerivatives` of order 1: the rate (per second) of input `vr` from the
+    /// current communication point on. The wrapper calls it only when
+    /// [`Capabilities::interpolate_inputs`] is set, with a Real input the state allows to set
+    /// and a finite rate.
+    fn set_input_derivative(&mut self, _vr: u32, _rate: f64) -> Result<(), String> {
+        Err("this model does not interpolate inputs".into())
+    }
+    /// `fmi2GetRealOutputDerivatives` of order 1: the time derivative of output `vr` now. The
+    /// wrapper calls it only when [`Capabilities::max_output_derivative_order`] ≥ 1, with a Real
+    /// output.
+    fn output_derivative(&mut self, _vr: u32) -> Result<f64, String> {
+        Err("this model provides no output derivatives".into())
     }
     /// Called by `fmi2SetFMUstate` with the model about to be replaced by `restored`: what must
     /// outlive a rollback (e.g. which warnings were already given) is carried over here.

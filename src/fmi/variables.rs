@@ -24,7 +24,7 @@ pub const MODEL_IDENTIFIER: &str = "DLST";
 
 /// The optional capabilities of the DLST model (the wrapper and the model description read them).
 pub const CAPABILITIES: Capabilities =
-    Capabilities { directional_derivative: true, interpolate_inputs: false, max_output_derivative_order: 0 };
+    Capabilities { directional_derivative: true, interpolate_inputs: true, max_output_derivative_order: 1 };
 
 /// Where the FMU's streamed inputs go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
