@@ -23,8 +23,8 @@ use crate::config::{prepare, Config, Prepared};
 use crate::eng::eng;
 use crate::files::read_short_text;
 use crate::plant::{Rate, NX, OUTPUTS};
-use crate::sim::Ramp;
 use crate::records::{Fingerprint, G};
+use crate::sim::Ramp;
 use model_description::default_initial;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -606,6 +606,7 @@ mod tests {
     use super::*;
     use crate::fmi::variables::by_name;
     use crate::fmi::Experiment;
+    use crate::plant::OUTPUTS;
 
     fn vr(name: &str) -> u32 {
         by_name(name).unwrap_or_else(|| panic!("no variable {name}")).0
@@ -916,6 +917,192 @@ mod tests {
             assert_eq!(outputs(&mut m), outputs(&mut copy), "t = {t}");
         }
         assert!(m.get_real(vr("upper.Pa")).unwrap() > 0.0);
+    }
+
+    /// Every output, in the order of [`OUTPUTS`].
+    fn all_outputs(m: &mut DlstFmu) -> Vec<f64> {
+        OUTPUTS.iter().map(|o| m.get_real(vr(o.name())).unwrap()).collect()
+    }
+
+    /// Largest difference of two output vectors, relative to each output's size in `a`.
+    fn worst(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs() / x.abs().max(1e-300)).filter(|d| d.is_finite()).fold(0.0, f64::max)
+    }
+
+    /// A model initialised with `hydraulics`, 40 ms into the built-in record.
+    fn running(hydraulics: i32) -> DlstFmu {
+        let mut m = DlstFmu::new(None);
+        m.set_integer(vr("hydraulics"), hydraulics).unwrap();
+        m.exit_initialization().unwrap();
+        m.do_step(0.0, 0.04).unwrap();
+        m
+    }
+
+    /// `F_ext` from `f0` at rate `rate` (N/s) from t0 = 40 ms: one step of `h`, or `n` steps
+    /// with value and derivative set again at each on the ramp (as a master that knows the
+    /// input's derivative at every communication point).
+    fn ramped(hydraulics: i32, f0: f64, rate: f64, h: f64, n: usize) -> Vec<f64> {
+        let mut m = running(hydraulics);
+        let t0 = 0.04;
+        for k in 0..n {
+            let t = t0 + k as f64 * h / n as f64;
+            m.set_real(vr("F_ext"), f0 + rate * (t - t0)).unwrap();
+            m.set_input_derivative(vr("F_ext"), rate).unwrap();
+            m.do_step(t, h / n as f64).unwrap();
+        }
+        all_outputs(&mut m)
+    }
+
+    /// An input ramp set by its derivative is integrated exactly by the linear model: one step
+    /// of 50 ms (across several record samples) equals 50 steps re-set on the ramp to round-off,
+    /// and differs from the same steps with the input held.
+    #[test]
+    fn an_input_ramp_is_integrated_exactly() {
+        let (f0, rate, h) = (2.0e3, 4.0e5, 0.05);
+        let one = ramped(1, f0, rate, h, 1);
+        let many = ramped(1, f0, rate, h, 50);
+        assert!(worst(&one, &many) < 1e-10, "{}", worst(&one, &many));
+        let mut held = running(1);
+        held.set_real(vr("F_ext"), f0).unwrap();
+        held.do_step(0.04, h).unwrap();
+        assert!(worst(&one, &all_outputs(&mut held)) > 1e-3);
+        // The nonlinear model evaluates the ramp at its RK4 stages: the same to the grid's error.
+        let one = ramped(2, f0, rate, h, 1);
+        let many = ramped(2, f0, rate, h, 50);
+        assert!(worst(&one, &many) < 1e-6, "{}", worst(&one, &many));
+    }
+
+    /// A derivative of 0 is the zero-order hold of every run before input derivatives, to the bit;
+    /// a value set at a later communication point without a derivative is held again, whichever
+    /// order value and derivative come in at one point.
+    #[test]
+    fn a_zero_derivative_and_a_value_set_alone_are_held() {
+        for hydraulics in [1, 2] {
+            let mut plain = running(hydraulics);
+            let mut zero = running(hydraulics);
+            let mut expired = running(hydraulics);
+            expired.set_input_derivative(vr("F_ext"), 1e6).unwrap();
+            expired.set_real(vr("F_ext"), 500.0).unwrap();
+            expired.do_step(0.04, 0.01).unwrap();
+            let mut t = 0.05;
+            for m in [&mut plain, &mut zero] {
+                m.set_real(vr("F_ext"), 500.0).unwrap();
+                m.do_step(0.04, 0.01).unwrap();
+            }
+            for k in 0..20 {
+                let f = 1e3 * (k as f64).sin();
+                plain.set_real(vr("F_ext"), f).unwrap();
+                zero.set_input_derivative(vr("F_ext"), 0.0).unwrap();
+                zero.set_real(vr("F_ext"), f).unwrap();
+                expired.set_real(vr("F_ext"), f).unwrap();
+                // The derivative set before the first step held over it, then expired with this value.
+                for m in [&mut plain, &mut zero, &mut expired] {
+                    m.do_step(t, 0.0037).unwrap();
+                }
+                t += 0.0037;
+                let bits = |m: &mut DlstFmu| all_outputs(m).iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&mut plain), bits(&mut zero), "hydraulics {hydraulics}, step {k}");
+                if k == 0 {
+                    assert_ne!(bits(&mut plain), bits(&mut expired), "the ramp over the first step");
+                }
+            }
+        }
+    }
+
+    /// The ramp's result converges to that of a finely sampled input, each sample held at its
+    /// midpoint value: the error falls with the square of the sampling step towards 0.
+    #[test]
+    fn a_finely_sampled_input_converges_to_the_ramp() {
+        let (f0, rate, h) = (2.0e3, 4.0e5, 0.05);
+        for hydraulics in [1, 2] {
+            let exact = ramped(hydraulics, f0, rate, h, 1);
+            let sampled = |n: usize| {
+                let mut m = running(hydraulics);
+                for k in 0..n {
+                    let t = 0.04 + k as f64 * h / n as f64;
+                    // The mean over the sample (its midpoint), so the error is the hold's alone.
+                    m.set_real(vr("F_ext"), f0 + rate * (t - 0.04 + 0.5 * h / n as f64)).unwrap();
+                    m.do_step(t, h / n as f64).unwrap();
+                }
+                // The states (the feedthrough to table.a sees the last held value, not the ramp's end).
+                let y = all_outputs(&mut m);
+                worst(&exact[..2], &y[..2])
+            };
+            let errors: Vec<f64> = [10, 100, 1000].map(sampled).to_vec();
+            assert!(errors[1] < 0.02 * errors[0] && errors[2] < 0.02 * errors[1], "{hydraulics}: {errors:?}");
+            assert!(errors[2] < 1e-4, "{hydraulics}: {errors:?}");
+        }
+    }
+
+    /// The output derivatives are the outputs' rates: central differences over ±δ around a time
+    /// between record samples, with `F_ext` ramping (so `table.a`'s includes ∂table.a/∂F_ext ·
+    /// dF_ext/dt). Every output's in the linear model; in the nonlinear one those affine in the
+    /// state and inputs, the others refused with a reason.
+    #[test]
+    fn output_derivatives_are_the_rates_of_the_outputs() {
+        for hydraulics in [1, 2] {
+            let mut m = running(hydraulics);
+            let rate = 3.0e5;
+            m.set_real(vr("F_ext"), 1.0e3).unwrap();
+            m.set_input_derivative(vr("F_ext"), rate).unwrap();
+            let dt = m.get_real(vr("signal.sample_step")).unwrap();
+            let (t0, delta) = (0.04, 1e-6);
+            // To a time a third of a sample past one, minus δ.
+            let t = ((t0 / dt).floor() + 2.0 + 1.0 / 3.0) * dt;
+            m.do_step(t0, t - delta - t0).unwrap();
+            let before = all_outputs(&mut m);
+            m.do_step(t - delta, delta).unwrap();
+            let now = all_outputs(&mut m);
+            let rates: Vec<Result<f64, String>> = OUTPUTS.iter().map(|o| m.output_derivative(vr(o.name()))).collect();
+            m.do_step(t, delta).unwrap();
+            let after = all_outputs(&mut m);
+            for (i, o) in OUTPUTS.iter().enumerate() {
+                let fd = (after[i] - before[i]) / (2.0 * delta);
+                // Round-off of the differences plus the central difference's error.
+                let tol = 1e-9 * now[i].abs() / delta + 1e-5 * fd.abs();
+                match (&rates[i], hydraulics, o.rate()) {
+                    (Ok(d), _, _) if hydraulics == 1 || o.rate() == Rate::Affine => {
+                        assert!((d - fd).abs() <= tol, "hydraulics {hydraulics}: {} rate {d} vs {fd}", o.name())
+                    }
+                    (Err(e), 2, Rate::Linear) => assert!(e.contains("hydraulics = 1") && e.contains("table.v"), "{e}"),
+                    other => panic!("hydraulics {hydraulics}, {}: {other:?}", o.name()),
+                }
+            }
+            if hydraulics == 1 {
+                // The feedthrough term matters: without it table.a's rate is off.
+                let i = crate::plant::Output::TableA as usize;
+                let fd = (after[i] - before[i]) / (2.0 * delta);
+                let without = rates[i].as_ref().unwrap() - rate / m.get_real(vr("m2")).unwrap();
+                assert!((without - fd).abs() > 100.0 * (1e-9 * now[i].abs() / delta + 1e-5 * fd.abs()));
+            }
+            let e = m.output_derivative(vr("lower.F_peak")).unwrap_err();
+            assert!(e.contains("running peak"), "{e}");
+        }
+    }
+
+    /// The derivative is part of the FMU state: a ramp saved (serialised) mid-way continues in a
+    /// fresh instance bit for bit, and a reset model is held again.
+    #[test]
+    fn an_input_ramp_survives_serialisation() {
+        for hydraulics in [1, 2] {
+            let mut m = running(hydraulics);
+            m.set_real(vr("F_ext"), 1.0e3).unwrap();
+            m.set_input_derivative(vr("F_ext"), 2.0e5).unwrap();
+            m.do_step(0.04, 0.0123).unwrap();
+            let mut bytes = Vec::new();
+            m.serialize(&mut bytes);
+            let mut copy = DlstFmu::deserialize(&bytes, None).unwrap();
+            assert_eq!(copy.get_real(vr("F_ext")).unwrap(), m.get_real(vr("F_ext")).unwrap());
+            let mut t = 0.0523;
+            for _ in 0..5 {
+                m.do_step(t, 0.011).unwrap();
+                copy.do_step(t, 0.011).unwrap();
+                t += 0.011;
+                assert_eq!(all_outputs(&mut m), all_outputs(&mut copy), "hydraulics {hydraulics}");
+            }
+            let f = 1.0e3 + 2.0e5 * (t - 0.04);
+            assert!((m.get_real(vr("F_ext")).unwrap() - f).abs() < 1e-9 * f, "the input's value now");
+        }
     }
 
     #[test]
