@@ -7,6 +7,7 @@ use dlst::config::Config;
 use dlst::fmi::dlst::DlstFmu;
 use dlst::fmi::variables::{enumerations, variables, Access};
 use dlst::fmi::Model;
+use dlst::plant::{Rate, OUTPUTS};
 use dlst::signal::{Parts, BUTTERWORTH_ORDER};
 use model_description::format_f64;
 
@@ -159,6 +160,39 @@ pub fn check_table() -> Table {
     Table { header: &["checked quantity", "capacity", "running-peak output"], rows }
 }
 
+/// Which outputs `fmi2GetRealOutputDerivatives` gives, per servo model (the outputs table's
+/// [`Rate`]); the running peaks have none.
+pub fn derivative_table() -> Table {
+    let mut rows: Vec<Vec<Cell>> = OUTPUTS
+        .iter()
+        .map(|o| {
+            let nonlinear = match o.rate() {
+                Rate::Affine => "exact",
+                Rate::Linear => "fmi2Error (not affine in the state)",
+            };
+            vec![Cell::Code(o.name().to_string()), Cell::Text("exact".into()), Cell::Text(nonlinear.into())]
+        })
+        .collect();
+    let peaks: Vec<String> = CHECKS.iter().map(|c| c.peak_name.to_string()).collect();
+    let none = || Cell::Text("fmi2Error (a running peak)".into());
+    rows.push(vec![Cell::Code(peaks.join(", ")), none(), none()]);
+    Table { header: &["output", "first derivative, hydraulics = 1 (linear)", "hydraulics = 2 (nonlinear)"], rows }
+}
+
+/// How a master uses the input and output derivatives (the same text in both documents).
+const DERIVATIVES_TEXT: &str = "The FMU declares `canInterpolateInputs=\"true\"` and \
+     `maxOutputDerivativeOrder=\"1\"`. `fmi2SetRealInputDerivatives` with order 1 gives the rate of `F_ext` or \
+     `a_in` at the current communication point: the input is then the ramp `u + du/dt·(t − t_n)` from that \
+     point, until it is set again. The linear model integrates the ramp exactly (one step equals many steps \
+     re-set on the ramp, to round-off); the nonlinear one evaluates it at its RK4 stages. A value set at a later \
+     communication point without a new derivative is held again (zero-order hold), in whichever order value \
+     and derivative are set at one point; a derivative of 0 is the hold itself. Orders other than 1, \
+     non-inputs and non-finite values are refused with `fmi2Error`. Value and derivative belong to the FMU \
+     state (saved, restored, serialised); `fmi2Reset` clears them. `fmi2GetRealOutputDerivatives` with \
+     order 1 gives the time derivative of an output at the current time, along the trajectory ahead (the \
+     record's segment ahead, the inputs' ramps; e.g. `table.a`'s includes ∂table.a/∂F_ext · dF_ext/dt), \
+     exactly from the state equations where the table below says so:";
+
 /// `docs/INTERFACE.md`: the FMU's variables, enumerations and capacity checks (the built-in
 /// defaults, no baked record).
 pub fn interface_markdown() -> String {
@@ -171,7 +205,7 @@ pub fn interface_markdown() -> String {
          declares them and its `documentation/index.html` lists them. Units are SI; times and frequencies are \
          table time ([MODEL.md](MODEL.md) §4). Parameters are set before `fmi2ExitInitializationMode` (or after \
          `fmi2Reset`); calculated parameters are available from initialisation mode on; inputs are held over a \
-         communication step. Value references never move: new variables are appended. The model behind the \
+         communication step unless their derivatives are set (below). Value references never move: new variables are appended. The model behind the \
          names is [MODEL.md](MODEL.md); the sections cited in the descriptions are its sections.\n\n\
          ## Enumerations\n\n{enums}\n\
          ## Variables\n\n{vars}\n\
@@ -180,12 +214,25 @@ pub fn interface_markdown() -> String {
          updates the running peak of each quantity and warns once when it first exceeds the capacity \
          ([MODEL.md](MODEL.md) §6), so the peaks are the same for any communication step. The linear model goes \
          on past a capacity; the nonlinear one (`hydraulics` = 2, [MODEL.md](MODEL.md) §10) saturates there \
-         and the warning says which limit was reached.\n\n{checks}",
+         and the warning says which limit was reached.\n\n{checks}\n\
+         ## Input and output derivatives\n\n{derivatives_text}\n\n{derivatives}",
         version = env!("CARGO_PKG_VERSION"),
         enums = md.table(&enumeration_table()),
         vars = md.table(&variable_table(None)),
         checks = md.table(&check_table()),
+        derivatives_text = DERIVATIVES_TEXT,
+        derivatives = md.table(&derivative_table()),
     )
+}
+
+/// [`DERIVATIVES_TEXT`] in HTML: `code` spans for the backquotes.
+fn derivatives_html() -> String {
+    let escaped = Markup::Html.escape(DERIVATIVES_TEXT);
+    escaped
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| if i % 2 == 1 { format!("<code>{part}</code>") } else { part.into() })
+        .collect()
 }
 
 /// The files of the FMU's `documentation/` folder, as `(path inside documentation/, bytes)`;
@@ -269,13 +316,16 @@ first-order hold), so results do not depend on the communication step.</p>
 <p><code>F_ext</code> is the force an external specimen model exerts on the table that carries the specimen
 (+x = actuator push direction); <code>table.u/v/a</code> is that table's absolute motion (the DLST's upper
 table, the EHST's table). Inputs are held over a communication step (zero-order hold) from the value set
-before <code>fmi2DoStep</code>; the record reference is interpolated linearly between its samples and
+before <code>fmi2DoStep</code>, or ramps when their derivatives are set (below); the record reference is interpolated linearly between its samples and
 integrated exactly, so results do not depend on the communication step.</p>
 <p><code>table.a</code> responds to <code>F_ext</code> within the same communication point
 (∂table.a/∂F_ext = 1/m2 for the DLST, 1/(m1 + m2) for the EHST): set <code>F_ext</code> before reading it.
 <code>ModelStructure</code> lists, for every output, the inputs it so depends on, and
 <code>fmi2GetDirectionalDerivative</code> gives these derivatives exactly. Inputs may be set from
 instantiation on (their start values).</p>
+<h2>Input and output derivatives</h2>
+<p>{derivatives_text}</p>
+{derivatives}
 <h2>Iterated drives</h2>
 <p>Labs play an iterated <em>drive</em> rather than the record: <code>dlst iterate</code> identifies the
 table from a noise run and corrects the drive until the table reproduces the target, then writes it as a
@@ -325,5 +375,7 @@ initialisation mode on. Licence: MIT OR Apache-2.0.</p>
         checks = html.table(&check_table()),
         enums = html.table(&enumeration_table()),
         vars = html.table(&variable_table(baked)),
+        derivatives_text = derivatives_html(),
+        derivatives = html.table(&derivative_table()),
     )
 }
