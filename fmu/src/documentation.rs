@@ -168,7 +168,7 @@ pub fn derivative_table() -> Table {
         .map(|o| {
             let nonlinear = match o.rate() {
                 Rate::Affine => "exact",
-                Rate::Linear => "fmi2Error (not affine in the state)",
+                Rate::Linear => "fmi2Error (nonlinear in the state)",
             };
             vec![Cell::Code(o.name().to_string()), Cell::Text("exact".into()), Cell::Text(nonlinear.into())]
         })

@@ -61,9 +61,6 @@ TABLE = {
 
 # Allowed calls whose status is not fmi2OK, and why.
 NOT_OK = {
-    # Capability flags false in the model description: refused with a message saying so.
-    "fmi2SetRealInputDerivatives": FMI2_ERROR,
-    "fmi2GetRealOutputDerivatives": FMI2_ERROR,
     # fmi2DoStepStatus and fmi2PendingStatus exist only for asynchronous steps (standard §4.2.3).
     # fmi2GetIntegerStatus has no status kind at all in FMI 2.0.
     "fmi2GetStatus": FMI2_DISCARD,
@@ -71,6 +68,7 @@ NOT_OK = {
     "fmi2GetStringStatus": FMI2_DISCARD,
     # In the error state (a record that cannot be read) there is no loop to differentiate.
     ("fmi2GetDirectionalDerivative", "error"): FMI2_ERROR,
+    ("fmi2GetRealOutputDerivatives", "error"): FMI2_ERROR,
 }
 
 # fmi2StatusKind
@@ -192,7 +190,7 @@ class Probe:
             "fmi2SetRealInputDerivatives": lambda: s.fmi2SetRealInputDerivatives(
                 c, vrs("F_ext"), 1, (ctypes.c_int * 1)(1), (ctypes.c_double * 1)(0.0)),
             "fmi2GetRealOutputDerivatives": lambda: s.fmi2GetRealOutputDerivatives(
-                c, vrs("table.a"), 1, (ctypes.c_int * 1)(1), (ctypes.c_double * 1)()),
+                c, vrs("table.v"), 1, (ctypes.c_int * 1)(1), (ctypes.c_double * 1)()),
             "fmi2DoStep": lambda: s.fmi2DoStep(c, self.time, H, 1),
             "fmi2CancelStep": lambda: s.fmi2CancelStep(c),
             "fmi2GetStatus": lambda: s.fmi2GetStatus(c, DO_STEP_STATUS, ctypes.byref(integer)),
