@@ -118,6 +118,16 @@ fn directional_derivatives_are_the_finite_differences() {
     }
 }
 
+/// The model description, as the `fmi` crate reads it, declares input interpolation and first
+/// output derivatives (the crate 0.8 has no FMI 2 calls for them: tests/python/test_derivatives.py
+/// makes them through fmpy).
+#[test]
+fn input_and_output_derivatives_are_declared() {
+    let md = fmu().model_description();
+    let cs = md.co_simulation.as_ref().expect("Co-Simulation");
+    assert_eq!((cs.can_interpolate_inputs, cs.max_output_derivative_order), (Some(true), Some(1)));
+}
+
 /// Only outputs with respect to inputs: anything else is refused with fmi2Error.
 #[test]
 fn directional_derivatives_of_other_variables_are_refused() {

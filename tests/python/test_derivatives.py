@@ -16,6 +16,10 @@ T0, H, RATE = 0.04, 0.05, 4.0e5
 OUT = ["table.u", "table.v", "table.a", "lower.u", "upper.PL"]
 
 
+def test_the_capabilities_are_declared(md):
+    assert md.coSimulation.canInterpolateInputs and md.coSimulation.maxOutputDerivativeOrder == 1
+
+
 def started(slaves, md, name, hydraulics=1):
     s = slaves(name)
     initialize(s, md, {"hydraulics": hydraulics})
