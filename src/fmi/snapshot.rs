@@ -31,7 +31,7 @@ use std::path::PathBuf;
 
 pub const MAGIC: &[u8; 8] = b"DLSTFMU\0";
 /// Bump when the layout above changes; old byte vectors are then refused, not misread.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Bytes of the checksum at the end.
 pub const CHECKSUM_BYTES: usize = 16;

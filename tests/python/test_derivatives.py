@@ -140,3 +140,31 @@ def test_the_nonlinear_model_names_outputs_without_a_derivative(slaves, md, vr):
     expect_error(slaves.log, lambda: s.getRealOutputDerivatives([vr["table.a"]], [1]), "table.a",
                  "hydraulics = 2", "table.v")
     assert s.getRealOutputDerivatives([vr["upper.Pa"]], [1])[0] != 0.0
+
+
+def test_a_ramp_is_part_of_the_fmu_state_and_reset_clears_it(slaves, md, vr):
+    """A rollback (fmi2SetFMUstate) restores the ramp with the state: the repeated step equals the
+    first; a serialised copy continues it; fmi2Reset holds the inputs again (derivative 0)."""
+    out = [vr[o] for o in OUT]
+    s = started(slaves, md, "rollback")
+    s.setReal([vr["F_ext"]], [1e3])
+    s.setRealInputDerivatives([vr["F_ext"]], [1], [RATE])
+    state = s.getFMUstate()
+    s.doStep(T0, 0.01)
+    first = s.getReal(out)
+    s.setFMUstate(state)
+    s.doStep(T0, 0.01)
+    assert s.getReal(out) == first
+    copy = slaves("copy")
+    initialize(copy, md)
+    copy.setFMUstate(copy.deSerializeFMUstate(s.serializeFMUstate(state)))
+    copy.doStep(T0, 0.01)
+    assert copy.getReal(out) == first
+    s.freeFMUstate(state)
+    s.reset()
+    fresh = slaves("fresh")
+    for m in (s, fresh):
+        initialize(m, md)
+        m.setReal([vr["F_ext"]], [1e3])
+        m.doStep(0.0, 0.01)
+    assert s.getReal(out) == fresh.getReal(out)
