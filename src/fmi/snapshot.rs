@@ -260,7 +260,7 @@ mod tests {
             c
         };
         rejected(&patch(0, b"X"), "magic");
-        rejected(&patch(8, &1u32.to_le_bytes()), "format version 1, not 2");
+        rejected(&patch(8, &1u32.to_le_bytes()), &format!("format version 1, not {FORMAT_VERSION}"));
         rejected(&patch(16, b"Z"), "GUID");
         rejected(&patch(12, &(n as u32 - 1).to_le_bytes()), "GUID");
         rejected(&patch(12, &u32::MAX.to_le_bytes()), "truncated");
