@@ -354,7 +354,7 @@ const RK4_STABLE: f64 = 2.0;
 /// by the record (its sample step divided into equal steps ≤ `hydraulics.h_max` and within
 /// RK4's stability limit), never by the communication step: the state is kept at the last
 /// grid point and the state at the simulation's time is one partial step from it, so a run
-/// gives the same result however it is cut into steps. A change of the held inputs is the only
+/// gives the same result however it is cut into steps. A change of the set inputs (value or rate) is the only
 /// thing that puts a grid point where the master stepped (there the inputs jump).
 #[derive(Clone, Debug)]
 struct Rk4 {
@@ -610,8 +610,7 @@ impl Simulation {
     pub fn restore(&mut self, t: f64, state: &[f64], f_ext: Ramp, a_in: Ramp) -> bool {
         self.ramps[Input::FExt as usize] = f_ext;
         self.ramps[Input::AIn as usize] = a_in;
-        let record = &self.record;
-        let held = self.ramps;
+        let (record, ramps) = (&self.record, self.ramps);
         match &mut self.engine {
             Engine::Exact(e) => {
                 if state.len() != e.n {
@@ -632,7 +631,7 @@ impl Simulation {
                 r.base = base;
                 r.t_base = t_base;
                 r.fault = None;
-                let w = |t| inputs_at(record, held, t);
+                let w = |t| inputs_at(record, ramps, t);
                 r.x = if t == t_base { base } else { r.step(&base, t_base, t - t_base, &w) };
                 r.pack();
             }
@@ -723,7 +722,7 @@ impl Simulation {
             match &mut self.engine {
                 Engine::Exact(e) => e.segment(self.t, end, last.then_some(h), w1),
                 Engine::Rk4(r) => {
-                    let (record, held) = (&self.record, self.ramps);
+                    let (record, ramps) = (&self.record, self.ramps);
                     let (origin, boundary) = match record {
                         Some(rec) => {
                             let dt = rec.dt();
@@ -732,7 +731,7 @@ impl Simulation {
                         }
                         None => (0.0, None),
                     };
-                    r.integrate(end, origin, boundary, &|t| inputs_at(record, held, t));
+                    r.integrate(end, origin, boundary, &|t| inputs_at(record, ramps, t));
                 }
             }
             self.t = end;
