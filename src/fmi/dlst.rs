@@ -1,6 +1,6 @@
 //! The DLST model behind the FMI wrapper: FMU variables → [`Config`]; at the end of
 //! initialisation the run is prepared ([`crate::config::prepare`]); each `fmi2DoStep` advances
-//! the simulation with the inputs held over the step and runs the [`Monitor`]'s checks.
+//! the simulation with the inputs held (or ramped) over the step and runs the [`Monitor`]'s checks.
 //!
 //! Inputs are **held** (zero-order hold) over a communication step, from the values set before
 //! `fmi2DoStep`, unless the master gives their derivatives (`fmi2SetRealInputDerivatives`): then
