@@ -1,10 +1,18 @@
 //! The DLST model behind the FMI wrapper: FMU variables → [`Config`]; at the end of
 //! initialisation the run is prepared ([`crate::config::prepare`]); each `fmi2DoStep` advances
-//! the simulation with the inputs held over the step and runs the [`Monitor`]'s checks.
+//! the simulation with the inputs held (or ramped) over the step and runs the [`Monitor`]'s checks.
 //!
 //! Inputs are **held** (zero-order hold) over a communication step, from the values set before
-//! `fmi2DoStep`; the record reference is interpolated linearly between its samples (docs/MODEL.md §4)
-//! independently of the communication step.
+//! `fmi2DoStep`, unless the master gives their derivatives (`fmi2SetRealInputDerivatives`): then
+//! each is a [`Ramp`] from the communication point it was set at. The record reference is
+//! interpolated linearly between its samples (docs/MODEL.md §4) independently of the
+//! communication step.
+//!
+//! An input's derivative holds until it is set again, or until the input's value is set at a
+//! later communication point without a new derivative: a master that sets only values gets the
+//! zero-order hold, whichever order it calls the two setters in at one communication point. Value
+//! and derivative are part of the FMU state (saved, restored and serialised with it);
+//! `fmi2Reset` clears them.
 
 use super::bytes::Reader;
 use super::variables::{by_vr, guid, variables, Access, InputSlot};
@@ -14,8 +22,9 @@ use crate::case::UNSTABLE_REMEDIES;
 use crate::config::{prepare, Config, Prepared};
 use crate::eng::eng;
 use crate::files::read_short_text;
-use crate::plant::NX;
+use crate::plant::{Rate, NX, OUTPUTS};
 use crate::records::{Fingerprint, G};
+use crate::sim::Ramp;
 use model_description::default_initial;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -97,8 +106,11 @@ pub struct DlstFmu {
     /// Stop time of the experiment, if `fmi2SetupExperiment` defined one (compared with the
     /// record's duration at initialisation).
     stop_time: Option<f64>,
-    f_ext: f64,
-    a_in: f64,
+    f_ext: Ramp,
+    a_in: Ramp,
+    /// Per [`InputSlot`], whether its derivative was set at the current communication point
+    /// (then setting its value keeps the derivative; else the value is held).
+    rate_set: [bool; 2],
     /// Running peaks of the actuator capacity checks.
     peaks: Peaks,
     /// Why the baked default of `signal.file` could not be read ([`baked_motion`]), reported by
@@ -122,7 +134,7 @@ impl DlstFmu {
             return Err(e.clone());
         }
         let mut p = prepare(&self.config, self.resources.as_deref())?;
-        p.sim.set_inputs(self.f_ext, self.a_in);
+        p.sim.set_ramps(self.f_ext, self.a_in);
         let monitor = Monitor::new(&p);
         self.prepared = Some((p, monitor));
         Ok(())
@@ -146,17 +158,34 @@ impl DlstFmu {
         match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
             Access::RealParam { get, .. } => Ok(get(&self.config)),
             Access::Calculated(get) => Ok(get(self.prepared()?)),
-            Access::Input(InputSlot::FExt) => Ok(self.f_ext),
-            Access::Input(InputSlot::AIn) => Ok(self.a_in),
+            Access::Input(slot) => {
+                let now = self.now();
+                Ok(self.input_mut(*slot).at(now))
+            }
             Access::Peak(i) => Ok(self.peaks.values[*i]),
             _ => Err(unexpected(vr)),
         }
     }
 
-    fn input_mut(&mut self, slot: InputSlot) -> &mut f64 {
+    fn input_mut(&mut self, slot: InputSlot) -> &mut Ramp {
         match slot {
             InputSlot::FExt => &mut self.f_ext,
             InputSlot::AIn => &mut self.a_in,
+        }
+    }
+
+    /// The simulation's time (0 before it is prepared): where an input set now starts.
+    fn now(&self) -> f64 {
+        self.prepared.as_ref().map_or(0.0, |(p, _)| p.sim.time())
+    }
+
+    /// Changes input `slot` and passes the inputs on to a prepared simulation.
+    fn set_input(&mut self, slot: InputSlot, change: impl FnOnce(&mut Ramp, f64, bool)) {
+        let (now, rate_set) = (self.now(), self.rate_set[slot as usize]);
+        change(self.input_mut(slot), now, rate_set);
+        let (f, a) = (self.f_ext, self.a_in);
+        if let Some((p, _)) = &mut self.prepared {
+            p.sim.set_ramps(f, a);
         }
     }
 }
@@ -208,8 +237,19 @@ impl Model for DlstFmu {
             Some(Err(e)) => baked_error = Some(e),
             _ => {}
         }
-        let (f_ext, a_in, peaks) = (0.0, 0.0, Peaks::default());
-        DlstFmu { config, resources, prepared: None, start_time: 0.0, stop_time: None, f_ext, a_in, peaks, baked_error }
+        let (f_ext, a_in, peaks) = (Ramp::default(), Ramp::default(), Peaks::default());
+        DlstFmu {
+            config,
+            resources,
+            prepared: None,
+            start_time: 0.0,
+            stop_time: None,
+            f_ext,
+            a_in,
+            rate_set: [false; 2],
+            peaks,
+            baked_error,
+        }
     }
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
@@ -234,11 +274,9 @@ impl Model for DlstFmu {
                 Ok(())
             }),
             Access::Input(slot) => {
-                *self.input_mut(*slot) = v;
-                let (f, a) = (self.f_ext, self.a_in);
-                if let Some((p, _)) = &mut self.prepared {
-                    p.sim.set_inputs(f, a);
-                }
+                self.set_input(*slot, |r, now, rate_set| {
+                    *r = Ramp { value: v, rate: if rate_set { r.rate } else { 0.0 }, since: now }
+                });
                 Ok(())
             }
             _ => Err(unexpected(vr)),
@@ -335,12 +373,14 @@ impl Model for DlstFmu {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<Vec<Message>, StepError> {
         self.prepared().map_err(StepError::Error)?;
         let (f_ext, a_in, start_time) = (self.f_ext, self.a_in, self.start_time);
+        // A derivative set before this step holds for the next ones, a value set later does not.
+        self.rate_set = [false; 2];
         let (p, monitor) = self.prepared.as_mut().expect("prepared above");
         let (t0, n) = (p.sim.time(), p.sim.state().len());
         let mut x0 = [0.0; NX + 1];
         x0[..n].copy_from_slice(p.sim.state());
         let peaks0 = self.peaks.clone();
-        p.sim.set_inputs(f_ext, a_in);
+        p.sim.set_ramps(f_ext, a_in);
         // Peaks and warnings at every record sample the step passes (issue #16 item 7), so they
         // are the same for any communication step; the watchdog also at the step's end.
         let mut warnings = Vec::new();
@@ -394,6 +434,31 @@ impl Model for DlstFmu {
         Ok(())
     }
 
+    fn set_input_derivative(&mut self, vr: u32, rate: f64) -> Result<(), String> {
+        let Some(&Access::Input(slot)) = by_vr(vr).map(|v| &v.access) else { return Err(unexpected(vr)) };
+        self.rate_set[slot as usize] = true;
+        self.set_input(slot, |r, now, _| *r = Ramp { value: r.at(now), rate, since: now });
+        Ok(())
+    }
+
+    /// From the physics ([`crate::sim::Simulation::output_rate`]); the running peaks have none.
+    fn output_derivative(&mut self, vr: u32) -> Result<f64, String> {
+        match by_vr(vr).map(|v| &v.access) {
+            Some(&Access::Output(o)) => self.prepared()?.sim.output_rate(o).ok_or_else(|| {
+                let affine: Vec<&str> = OUTPUTS.iter().filter(|o| o.rate() == Rate::Affine).map(|o| o.name()).collect();
+                format!(
+                    "the nonlinear servo model (hydraulics = 2) gives no exact derivative of this output; it gives \
+                     those of {} (with hydraulics = 1 every output has one)",
+                    affine.join(", ")
+                )
+            }),
+            Some(Access::Peak(_)) => {
+                Err("a running peak has no derivative (it changes only at the samples that raise it)".into())
+            }
+            _ => Err(unexpected(vr)),
+        }
+    }
+
     /// Capacity warnings are given once per instance, also across rollbacks of an iterative
     /// master (the restored peaks are those of the restored time, the warnings already given stay
     /// given).
@@ -421,8 +486,12 @@ impl Model for DlstFmu {
             }
         }
         out.extend(self.start_time.to_le_bytes());
-        out.extend(self.f_ext.to_le_bytes());
-        out.extend(self.a_in.to_le_bytes());
+        for r in [self.f_ext, self.a_in] {
+            for v in [r.value, r.rate, r.since] {
+                out.extend(v.to_le_bytes());
+            }
+        }
+        out.extend(self.rate_set.map(u8::from));
         for v in self.peaks.values {
             out.extend(v.to_le_bytes());
         }
@@ -467,7 +536,12 @@ impl Model for DlstFmu {
             }
         }
         config.validate()?;
-        let (start_time, f_ext, a_in) = (r.finite("start time")?, r.finite("F_ext")?, r.finite("a_in")?);
+        let start_time = r.finite("start time")?;
+        let mut ramp = |name| -> Result<Ramp, String> {
+            Ok(Ramp { value: r.finite(name)?, rate: r.finite(name)?, since: r.finite(name)? })
+        };
+        let (f_ext, a_in) = (ramp("F_ext")?, ramp("a_in")?);
+        let rate_set = [r.flag("F_ext derivative set")?, r.flag("a_in derivative set")?];
         let mut peaks = Peaks::default();
         for v in &mut peaks.values {
             *v = r.finite("peak")?;
@@ -481,6 +555,7 @@ impl Model for DlstFmu {
             stop_time: None,
             f_ext,
             a_in,
+            rate_set,
             peaks,
             baked_error: None,
         };
@@ -531,6 +606,7 @@ mod tests {
     use super::*;
     use crate::fmi::variables::by_name;
     use crate::fmi::Experiment;
+    use crate::plant::OUTPUTS;
 
     fn vr(name: &str) -> u32 {
         by_name(name).unwrap_or_else(|| panic!("no variable {name}")).0
@@ -841,6 +917,192 @@ mod tests {
             assert_eq!(outputs(&mut m), outputs(&mut copy), "t = {t}");
         }
         assert!(m.get_real(vr("upper.Pa")).unwrap() > 0.0);
+    }
+
+    /// Every output, in the order of [`OUTPUTS`].
+    fn all_outputs(m: &mut DlstFmu) -> Vec<f64> {
+        OUTPUTS.iter().map(|o| m.get_real(vr(o.name())).unwrap()).collect()
+    }
+
+    /// Largest difference of two output vectors, relative to each output's size in `a`.
+    fn worst(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| (x - y).abs() / x.abs().max(1e-300)).filter(|d| d.is_finite()).fold(0.0, f64::max)
+    }
+
+    /// A model initialised with `hydraulics`, 40 ms into the built-in record.
+    fn running(hydraulics: i32) -> DlstFmu {
+        let mut m = DlstFmu::new(None);
+        m.set_integer(vr("hydraulics"), hydraulics).unwrap();
+        m.exit_initialization().unwrap();
+        m.do_step(0.0, 0.04).unwrap();
+        m
+    }
+
+    /// `F_ext` from `f0` at rate `rate` (N/s) from t0 = 40 ms: one step of `h`, or `n` steps
+    /// with value and derivative set again at each on the ramp (as a master that knows the
+    /// input's derivative at every communication point).
+    fn ramped(hydraulics: i32, f0: f64, rate: f64, h: f64, n: usize) -> Vec<f64> {
+        let mut m = running(hydraulics);
+        let t0 = 0.04;
+        for k in 0..n {
+            let t = t0 + k as f64 * h / n as f64;
+            m.set_real(vr("F_ext"), f0 + rate * (t - t0)).unwrap();
+            m.set_input_derivative(vr("F_ext"), rate).unwrap();
+            m.do_step(t, h / n as f64).unwrap();
+        }
+        all_outputs(&mut m)
+    }
+
+    /// An input ramp set by its derivative is integrated exactly by the linear model: one step
+    /// of 50 ms (across several record samples) equals 50 steps re-set on the ramp to round-off,
+    /// and differs from the same steps with the input held.
+    #[test]
+    fn an_input_ramp_is_integrated_exactly() {
+        let (f0, rate, h) = (2.0e3, 4.0e5, 0.05);
+        let one = ramped(1, f0, rate, h, 1);
+        let many = ramped(1, f0, rate, h, 50);
+        assert!(worst(&one, &many) < 1e-10, "{}", worst(&one, &many));
+        let mut held = running(1);
+        held.set_real(vr("F_ext"), f0).unwrap();
+        held.do_step(0.04, h).unwrap();
+        assert!(worst(&one, &all_outputs(&mut held)) > 1e-3);
+        // The nonlinear model evaluates the ramp at its RK4 stages: the same to the grid's error.
+        let one = ramped(2, f0, rate, h, 1);
+        let many = ramped(2, f0, rate, h, 50);
+        assert!(worst(&one, &many) < 1e-6, "{}", worst(&one, &many));
+    }
+
+    /// A derivative of 0 is the zero-order hold of every run before input derivatives, to the bit;
+    /// a value set at a later communication point without a derivative is held again, whichever
+    /// order value and derivative come in at one point.
+    #[test]
+    fn a_zero_derivative_and_a_value_set_alone_are_held() {
+        for hydraulics in [1, 2] {
+            let mut plain = running(hydraulics);
+            let mut zero = running(hydraulics);
+            let mut expired = running(hydraulics);
+            expired.set_input_derivative(vr("F_ext"), 1e6).unwrap();
+            expired.set_real(vr("F_ext"), 500.0).unwrap();
+            expired.do_step(0.04, 0.01).unwrap();
+            let mut t = 0.05;
+            for m in [&mut plain, &mut zero] {
+                m.set_real(vr("F_ext"), 500.0).unwrap();
+                m.do_step(0.04, 0.01).unwrap();
+            }
+            for k in 0..20 {
+                let f = 1e3 * (k as f64).sin();
+                plain.set_real(vr("F_ext"), f).unwrap();
+                zero.set_input_derivative(vr("F_ext"), 0.0).unwrap();
+                zero.set_real(vr("F_ext"), f).unwrap();
+                expired.set_real(vr("F_ext"), f).unwrap();
+                // The derivative set before the first step held over it, then expired with this value.
+                for m in [&mut plain, &mut zero, &mut expired] {
+                    m.do_step(t, 0.0037).unwrap();
+                }
+                t += 0.0037;
+                let bits = |m: &mut DlstFmu| all_outputs(m).iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&mut plain), bits(&mut zero), "hydraulics {hydraulics}, step {k}");
+                if k == 0 {
+                    assert_ne!(bits(&mut plain), bits(&mut expired), "the ramp over the first step");
+                }
+            }
+        }
+    }
+
+    /// The ramp's result converges to that of a finely sampled input, each sample held at its
+    /// midpoint value: the error falls with the square of the sampling step towards 0.
+    #[test]
+    fn a_finely_sampled_input_converges_to_the_ramp() {
+        let (f0, rate, h) = (2.0e3, 4.0e5, 0.05);
+        for hydraulics in [1, 2] {
+            let exact = ramped(hydraulics, f0, rate, h, 1);
+            let sampled = |n: usize| {
+                let mut m = running(hydraulics);
+                for k in 0..n {
+                    let t = 0.04 + k as f64 * h / n as f64;
+                    // The mean over the sample (its midpoint), so the error is the hold's alone.
+                    m.set_real(vr("F_ext"), f0 + rate * (t - 0.04 + 0.5 * h / n as f64)).unwrap();
+                    m.do_step(t, h / n as f64).unwrap();
+                }
+                // The states (the feedthrough to table.a sees the last held value, not the ramp's end).
+                let y = all_outputs(&mut m);
+                worst(&exact[..2], &y[..2])
+            };
+            let errors: Vec<f64> = [10, 100, 1000].map(sampled).to_vec();
+            assert!(errors[1] < 0.02 * errors[0] && errors[2] < 0.02 * errors[1], "{hydraulics}: {errors:?}");
+            assert!(errors[2] < 1e-4, "{hydraulics}: {errors:?}");
+        }
+    }
+
+    /// The output derivatives are the outputs' rates: central differences over ±δ around a time
+    /// between record samples, with `F_ext` ramping (so `table.a`'s includes ∂table.a/∂F_ext ·
+    /// dF_ext/dt). Every output's in the linear model; in the nonlinear one those affine in the
+    /// state and inputs, the others refused with a reason.
+    #[test]
+    fn output_derivatives_are_the_rates_of_the_outputs() {
+        for hydraulics in [1, 2] {
+            let mut m = running(hydraulics);
+            let rate = 3.0e5;
+            m.set_real(vr("F_ext"), 1.0e3).unwrap();
+            m.set_input_derivative(vr("F_ext"), rate).unwrap();
+            let dt = m.get_real(vr("signal.sample_step")).unwrap();
+            let (t0, delta) = (0.04, 1e-6);
+            // To a time a third of a sample past one, minus δ.
+            let t = ((t0 / dt).floor() + 2.0 + 1.0 / 3.0) * dt;
+            m.do_step(t0, t - delta - t0).unwrap();
+            let before = all_outputs(&mut m);
+            m.do_step(t - delta, delta).unwrap();
+            let now = all_outputs(&mut m);
+            let rates: Vec<Result<f64, String>> = OUTPUTS.iter().map(|o| m.output_derivative(vr(o.name()))).collect();
+            m.do_step(t, delta).unwrap();
+            let after = all_outputs(&mut m);
+            for (i, o) in OUTPUTS.iter().enumerate() {
+                let fd = (after[i] - before[i]) / (2.0 * delta);
+                // Round-off of the differences plus the central difference's error.
+                let tol = 1e-9 * now[i].abs() / delta + 1e-5 * fd.abs();
+                match (&rates[i], hydraulics, o.rate()) {
+                    (Ok(d), _, _) if hydraulics == 1 || o.rate() == Rate::Affine => {
+                        assert!((d - fd).abs() <= tol, "hydraulics {hydraulics}: {} rate {d} vs {fd}", o.name())
+                    }
+                    (Err(e), 2, Rate::Linear) => assert!(e.contains("hydraulics = 1") && e.contains("table.v"), "{e}"),
+                    other => panic!("hydraulics {hydraulics}, {}: {other:?}", o.name()),
+                }
+            }
+            if hydraulics == 1 {
+                // The feedthrough term matters: without it table.a's rate is off.
+                let i = crate::plant::Output::TableA as usize;
+                let fd = (after[i] - before[i]) / (2.0 * delta);
+                let without = rates[i].as_ref().unwrap() - rate / m.get_real(vr("m2")).unwrap();
+                assert!((without - fd).abs() > 100.0 * (1e-9 * now[i].abs() / delta + 1e-5 * fd.abs()));
+            }
+            let e = m.output_derivative(vr("lower.F_peak")).unwrap_err();
+            assert!(e.contains("running peak"), "{e}");
+        }
+    }
+
+    /// The derivative is part of the FMU state: a ramp saved (serialised) mid-way continues in a
+    /// fresh instance bit for bit, and a reset model is held again.
+    #[test]
+    fn an_input_ramp_survives_serialisation() {
+        for hydraulics in [1, 2] {
+            let mut m = running(hydraulics);
+            m.set_real(vr("F_ext"), 1.0e3).unwrap();
+            m.set_input_derivative(vr("F_ext"), 2.0e5).unwrap();
+            m.do_step(0.04, 0.0123).unwrap();
+            let mut bytes = Vec::new();
+            m.serialize(&mut bytes);
+            let mut copy = DlstFmu::deserialize(&bytes, None).unwrap();
+            assert_eq!(copy.get_real(vr("F_ext")).unwrap(), m.get_real(vr("F_ext")).unwrap());
+            let mut t = 0.0523;
+            for _ in 0..5 {
+                m.do_step(t, 0.011).unwrap();
+                copy.do_step(t, 0.011).unwrap();
+                t += 0.011;
+                assert_eq!(all_outputs(&mut m), all_outputs(&mut copy), "hydraulics {hydraulics}");
+            }
+            let f = 1.0e3 + 2.0e5 * (t - 0.04);
+            assert!((m.get_real(vr("F_ext")).unwrap() - f).abs() < 1e-9 * f, "the input's value now");
+        }
     }
 
     #[test]

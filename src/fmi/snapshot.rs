@@ -31,7 +31,7 @@ use std::path::PathBuf;
 
 pub const MAGIC: &[u8; 8] = b"DLSTFMU\0";
 /// Bump when the layout above changes; old byte vectors are then refused, not misread.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Bytes of the checksum at the end.
 pub const CHECKSUM_BYTES: usize = 16;
@@ -260,7 +260,7 @@ mod tests {
             c
         };
         rejected(&patch(0, b"X"), "magic");
-        rejected(&patch(8, &1u32.to_le_bytes()), "format version 1, not 2");
+        rejected(&patch(8, &1u32.to_le_bytes()), &format!("format version 1, not {FORMAT_VERSION}"));
         rejected(&patch(16, b"Z"), "GUID");
         rejected(&patch(12, &(n as u32 - 1).to_le_bytes()), "GUID");
         rejected(&patch(12, &u32::MAX.to_le_bytes()), "truncated");
