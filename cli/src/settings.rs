@@ -5,7 +5,7 @@
 use crate::Fail;
 use dlst::choice::{choices, Item};
 use dlst::config::{Config, Source};
-use dlst::fmi::variables::{by_name, variables, Access, Variable};
+use dlst::fmi::variables::{by_name, choice_param, variables, Access, Variable};
 
 /// One parameter assignment and where it came from (for error messages).
 #[derive(Clone, Debug, PartialEq)]
@@ -96,6 +96,14 @@ fn set_one(config: &mut Config, s: &Setting) -> Result<(), Fail> {
             set(config, x);
         }
         Access::StringParam { set, .. } => set(config, value),
+        Access::Mirror { of } => {
+            let (name, ..) = choice_param(*of);
+            return Err(Fail::Usage(format!(
+                "{}: {} is {name} as an Integer, for FMU importers without Enumeration variables; give --set \
+                 {name}={value}",
+                s.origin, s.name
+            )));
+        }
         _ => {
             let what = match var.causality() {
                 model_description::Causality::CalculatedParameter => {

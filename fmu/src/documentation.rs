@@ -5,7 +5,7 @@
 use dlst::capacity::{CHECKS, WATCHDOG_FACTOR};
 use dlst::config::Config;
 use dlst::fmi::dlst::DlstFmu;
-use dlst::fmi::variables::{enumerations, variables, Access};
+use dlst::fmi::variables::{choice_param, enumerations, variables, Access, EnumType};
 use dlst::fmi::Model;
 use dlst::signal::{Parts, BUTTERWORTH_ORDER};
 use model_description::format_f64;
@@ -81,15 +81,18 @@ impl Markup {
     }
 }
 
+/// Code `v` of Enumeration type `ty` as "2 (DLST)".
+fn item_text(v: i32, ty: &EnumType) -> String {
+    let item = ty.items.iter().find(|(_, value, _)| *value == v).map_or("", |(name, _, _)| name);
+    format!("{v} ({item})")
+}
+
 /// The default of a parameter as text, read through the FMU model itself.
 fn default_text(vr: u32, access: &Access, model: &mut DlstFmu) -> String {
     match access {
         Access::RealParam { .. } => model.get_real(vr).ok().and_then(format_f64).unwrap_or_default(),
-        Access::EnumParam { ty, .. } => {
-            let v = model.get_integer(vr).unwrap_or_default();
-            let item = ty.items.iter().find(|(_, value, _)| *value == v).map_or("", |(name, _, _)| name);
-            format!("{v} ({item})")
-        }
+        Access::EnumParam { ty, .. } => item_text(model.get_integer(vr).unwrap_or_default(), ty),
+        Access::Mirror { of } => item_text(model.get_integer(vr).unwrap_or_default(), &choice_param(*of).1),
         Access::BoolParam { .. } => model.get_boolean(vr).map(|v| v.to_string()).unwrap_or_default(),
         Access::IntParam { .. } => model.get_integer(vr).map(|v| v.to_string()).unwrap_or_default(),
         Access::StringParam { .. } => format!("\"{}\"", model.get_string(vr).unwrap_or_default()),

@@ -7,7 +7,7 @@
 //! independently of the communication step.
 
 use super::bytes::Reader;
-use super::variables::{by_vr, guid, variables, Access, InputSlot};
+use super::variables::{by_vr, choice_param, guid, mirror_name, variables, Access, InputSlot};
 use super::{Capabilities, Experiment, Message, Model, StepError, VarInfo, VarType};
 use crate::capacity::{Monitor, Peaks};
 use crate::case::UNSTABLE_REMEDIES;
@@ -104,6 +104,11 @@ pub struct DlstFmu {
     /// Why the baked default of `signal.file` could not be read ([`baked_motion`]), reported by
     /// the initialisation that would use it (making the instance cannot fail).
     baked_error: Option<String>,
+    /// The last code set through each Enumeration parameter (`[0]`) and through its Integer
+    /// mirror (`[1]`), by the Enumeration's value reference, since instantiation or reset. Both hold
+    /// one value (the one set last), but two different codes mean that the importer meant two
+    /// things: [`Model::exit_initialization`] refuses that rather than ignore one of them.
+    choices_set: Vec<(u32, [Option<i32>; 2])>,
 }
 
 impl DlstFmu {
@@ -153,6 +158,44 @@ impl DlstFmu {
         }
     }
 
+    /// Sets Enumeration parameter `of` to code `x`, through itself (`via` 0, named `name`) or its
+    /// Integer mirror (`via` 1), and notes which one was set.
+    fn set_choice(&mut self, name: &str, of: u32, via: usize, x: i32) -> Result<(), String> {
+        let (_, ty, _, set) = choice_param(of);
+        if !ty.items.iter().any(|i| i.1 == x) {
+            return Err(super::variables::not_an_item(name, ty.items, x));
+        }
+        self.configure(|c| set(c, x))?;
+        match self.choices_set.iter_mut().find(|(vr, _)| *vr == of) {
+            Some((_, set)) => set[via] = Some(x),
+            None => {
+                let mut set = [None; 2];
+                set[via] = Some(x);
+                self.choices_set.push((of, set));
+            }
+        }
+        Ok(())
+    }
+
+    /// The error when an Enumeration parameter and its Integer mirror were set to different codes.
+    fn choice_conflict(&self) -> Option<String> {
+        self.choices_set.iter().find_map(|&(of, set)| match set {
+            [Some(a), Some(b)] if a != b => {
+                let (name, ty, _, _) = choice_param(of);
+                let item = |x: i32| ty.items.iter().find(|i| i.1 == x).map_or("", |i| i.0);
+                Some(format!(
+                    "{name} = {a} ({}) and {} = {b} ({}) were both set: they are one parameter ({} is {name} as an \
+                     Integer, for importers without Enumeration variables); set only one of them",
+                    item(a),
+                    mirror_name(name),
+                    item(b),
+                    mirror_name(name)
+                ))
+            }
+            _ => None,
+        })
+    }
+
     fn input_mut(&mut self, slot: InputSlot) -> &mut f64 {
         match slot {
             InputSlot::FExt => &mut self.f_ext,
@@ -175,7 +218,7 @@ fn infos() -> &'static [(VarType, VarInfo)] {
                     | Access::Input(_)
                     | Access::Output(_)
                     | Access::Peak(_) => VarType::Real,
-                    Access::EnumParam { .. } | Access::IntParam { .. } => VarType::Integer,
+                    Access::EnumParam { .. } | Access::IntParam { .. } | Access::Mirror { .. } => VarType::Integer,
                     Access::BoolParam { .. } | Access::CalculatedBool(_) => VarType::Boolean,
                     Access::StringParam { .. } => VarType::String,
                 };
@@ -209,7 +252,18 @@ impl Model for DlstFmu {
             _ => {}
         }
         let (f_ext, a_in, peaks) = (0.0, 0.0, Peaks::default());
-        DlstFmu { config, resources, prepared: None, start_time: 0.0, stop_time: None, f_ext, a_in, peaks, baked_error }
+        DlstFmu {
+            config,
+            resources,
+            prepared: None,
+            start_time: 0.0,
+            stop_time: None,
+            f_ext,
+            a_in,
+            peaks,
+            baked_error,
+            choices_set: Vec::new(),
+        }
     }
 
     fn var_info(vr: u32, ty: VarType) -> Option<VarInfo> {
@@ -249,13 +303,16 @@ impl Model for DlstFmu {
         match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
             Access::EnumParam { get, .. } => Ok(get(&self.config)),
             Access::IntParam { get, .. } => Ok(get(&self.config)),
+            Access::Mirror { of } => Ok(choice_param(*of).2(&self.config)),
             _ => Err(unexpected(vr)),
         }
     }
 
     fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), String> {
-        match &by_vr(vr).ok_or_else(|| unexpected(vr))?.access {
-            Access::EnumParam { set, .. } => self.configure(|c| set(c, v)),
+        let var = by_vr(vr).ok_or_else(|| unexpected(vr))?;
+        match &var.access {
+            Access::EnumParam { .. } => self.set_choice(&var.name, vr, 0, v),
+            Access::Mirror { of } => self.set_choice(&var.name, *of, 1, v),
             Access::IntParam { set, .. } => self.configure(|c| {
                 set(c, v);
                 Ok(())
@@ -310,6 +367,9 @@ impl Model for DlstFmu {
     }
 
     fn exit_initialization(&mut self) -> Result<Vec<Message>, String> {
+        if let Some(e) = self.choice_conflict() {
+            return Err(e);
+        }
         let (start, stop) = (self.start_time, self.stop_time);
         let record = record_name(&self.config);
         let p = self.prepared()?;
@@ -483,6 +543,8 @@ impl Model for DlstFmu {
             a_in,
             peaks,
             baked_error: None,
+            // Not serialised: each parameter has one value, which the state carries.
+            choices_set: Vec::new(),
         };
         if r.flag("prepared")? {
             let t = r.f64("time")?;
@@ -855,5 +917,81 @@ mod tests {
         let e = m.set_real(vr("upper.Pr"), 30e6).unwrap_err();
         assert!(e.contains("upper.Pr") && e.contains("0 ≤ Pr < Ps"), "{e}");
         assert!(m.set_real(vr("hydraulics.h_max"), 0.0).unwrap_err().contains("accepted range"));
+    }
+
+    /// Every Enumeration parameter has one Integer mirror, `<name>.code`, made from its table
+    /// entry: the same start, the same valid codes, one value.
+    #[test]
+    fn every_enumeration_has_one_integer_mirror_of_the_same_parameter() {
+        let enums: Vec<(u32, &str)> = variables()
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| matches!(v.access, Access::EnumParam { .. }))
+            .map(|(i, v)| (i as u32 + 1, v.name.as_str()))
+            .collect();
+        let names: Vec<&str> = enums.iter().map(|e| e.1).collect();
+        assert_eq!(names, ["layout", "strategy", "signal.source", "signal.units", "hydraulics"]);
+        for &(of, name) in &enums {
+            let mirrors: Vec<u32> = (1..=variables().len() as u32)
+                .filter(|&m| matches!(by_vr(m).unwrap().access, Access::Mirror { of: o } if o == of))
+                .collect();
+            assert_eq!(mirrors, [vr(&format!("{name}.code"))], "{name}");
+            let mirror = mirrors[0];
+            assert!(DlstFmu::var_info(mirror, VarType::Integer).is_some(), "{name}: an Integer");
+            let (_, ty, _, _) = choice_param(of);
+            let mut m = DlstFmu::new(None);
+            assert_eq!(m.get_integer(mirror), m.get_integer(of), "{name}: start");
+            for &(_, code, _) in ty.items {
+                m.set_integer(mirror, code).unwrap();
+                assert_eq!(m.get_integer(of).unwrap(), code, "{name} set through the mirror");
+                m.set_integer(of, code).unwrap();
+                assert_eq!(m.get_integer(mirror).unwrap(), code, "{name}.code read back");
+            }
+            let before = m.get_integer(of).unwrap();
+            let bad = ty.items.iter().map(|i| i.1).max().unwrap() + 1;
+            let e = m.set_integer(mirror, bad).unwrap_err();
+            assert_eq!(e, format!("{name}.code = {bad} is not one of {}", crate::choice::choices(ty.items)));
+            assert_eq!(m.get_integer(of).unwrap(), before, "{name}: a refused code sets nothing");
+        }
+    }
+
+    /// The Enumeration and its mirror cannot disagree silently: both set to different codes is
+    /// an error at the end of initialisation naming both; both set to the same code, or either
+    /// one alone, or one set again (the last value counts), is a configuration.
+    #[test]
+    fn an_enumeration_and_its_mirror_set_to_different_codes_is_an_error() {
+        let (layout, code) = (vr("layout"), vr("layout.code"));
+        let mut m = DlstFmu::new(None);
+        m.set_integer(layout, 1).unwrap();
+        m.set_integer(code, 2).unwrap();
+        let e = m.exit_initialization().unwrap_err();
+        assert!(e.contains("layout = 1 (EHST) and layout.code = 2 (DLST) were both set"), "{e}");
+        assert!(e.contains("set only one of them"), "{e}");
+
+        for sets in [&[(code, 1)][..], &[(layout, 1), (code, 1)], &[(code, 2), (layout, 1), (code, 1)]] {
+            let mut m = DlstFmu::new(None);
+            for &(vr, x) in sets {
+                m.set_integer(vr, x).unwrap();
+            }
+            m.exit_initialization().unwrap_or_else(|e| panic!("{sets:?}: {e}"));
+            assert_eq!(m.config.params.layout, crate::params::Layout::Ehst, "{sets:?}");
+            assert_eq!(m.get_real(vr("upper.omega_h")).unwrap(), 0.0, "{sets:?}: the EHST has no upper loop");
+        }
+        // Setting the mirror changes the run exactly as setting the Enumeration does.
+        let table_a = |set: &[&str]| {
+            let mut m = DlstFmu::new(None);
+            set.iter().for_each(|name| m.set_integer(vr(name), 2).unwrap());
+            m.exit_initialization().unwrap();
+            let mut a = Vec::new();
+            for k in 0..200 {
+                m.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+                a.push(m.get_real(vr("table.a")).unwrap());
+            }
+            a
+        };
+        let nonlinear = table_a(&["hydraulics"]);
+        assert_eq!(table_a(&["hydraulics.code"]), nonlinear);
+        assert_eq!(table_a(&["hydraulics.code", "hydraulics"]), nonlinear);
+        assert_ne!(table_a(&[]), nonlinear, "the nonlinear model was not chosen");
     }
 }

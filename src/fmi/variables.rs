@@ -95,6 +95,12 @@ pub enum Access {
     CalculatedBool(fn(&Prepared) -> bool),
     /// Running peak of capacity check `i` of [`CHECKS`] (an output).
     Peak(usize),
+    /// The Integer mirror of the Enumeration parameter with value reference `of`: the same
+    /// parameter for importers that skip Enumeration variables (libcosim drops them from its model
+    /// description, its system-structure files included). Reads and writes go to that parameter.
+    Mirror {
+        of: u32,
+    },
     Input(InputSlot),
     Output(Output),
 }
@@ -181,11 +187,57 @@ fn enum_param<T: Choice>(
             ty: EnumType::of::<T>(),
             get: Box::new(move |c| get(c).code()),
             set: Box::new(move |c, x| {
-                let v = T::from_code(x).ok_or_else(|| format!("{name} = {x} is not one of {}", choices(T::ITEMS)))?;
-                set(c, v);
+                set(c, T::from_code(x).ok_or_else(|| not_an_item(name, T::ITEMS, x))?);
                 Ok(())
             }),
         },
+    }
+}
+
+/// The refusal of code `x` for the choice parameter (or mirror) `name`.
+pub fn not_an_item(name: &str, items: &[crate::choice::Item], x: i32) -> String {
+    format!("{name} = {x} is not one of {}", choices(items))
+}
+
+/// The name of the Integer mirror of Enumeration parameter `name`.
+pub fn mirror_name(name: &str) -> String {
+    format!("{name}.code")
+}
+
+/// Appends an Integer mirror ([`Access::Mirror`]) of every Enumeration parameter of `table` that
+/// has none yet. Mirrors are appended like any new variable (value references never move): a
+/// later Enumeration is followed by another call.
+fn append_mirrors(table: &mut Vec<Variable>) {
+    let mirrored: Vec<u32> =
+        table.iter().filter_map(|v| if let Access::Mirror { of } = v.access { Some(of) } else { None }).collect();
+    let new: Vec<Variable> = table
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| match &v.access {
+            Access::EnumParam { ty, .. } if !mirrored.contains(&(i as u32 + 1)) => Some(Variable {
+                name: mirror_name(&v.name),
+                description: format!(
+                    "{} as an Integer code, {}, for importers that do not handle Enumeration variables (libcosim): \
+                     the same parameter, set either one (both set to different codes is an error at the end of \
+                     initialisation)",
+                    v.name,
+                    choices(ty.items)
+                ),
+                unit: "",
+                access: Access::Mirror { of: i as u32 + 1 },
+            }),
+            _ => None,
+        })
+        .collect();
+    table.extend(new);
+}
+
+/// The Enumeration parameter with value reference `vr` (as a mirror's `of`): its name, type,
+/// read and write.
+pub fn choice_param(vr: u32) -> (&'static str, EnumType, &'static GetEnum, &'static SetEnum) {
+    match by_vr(vr) {
+        Some(Variable { name, access: Access::EnumParam { ty, get, set }, .. }) => (name, *ty, get, set),
+        _ => unreachable!("value reference {vr} is no Enumeration parameter (append_mirrors mirrors only those)"),
     }
 }
 
@@ -536,6 +588,7 @@ fn build() -> Vec<Variable> {
             access: Access::Output(o),
         });
     }
+    append_mirrors(&mut v);
     v
 }
 
@@ -566,6 +619,7 @@ fn scalar_variable(vr: u32, var: &Variable, defaults: &Config) -> ScalarVariable
         }
         Access::BoolParam { get, .. } => VariableKind::Boolean { start: Some(get(defaults)) },
         Access::IntParam { get, .. } => VariableKind::Integer { start: Some(get(defaults)) },
+        Access::Mirror { of } => VariableKind::Integer { start: Some(choice_param(*of).2(defaults)) },
         Access::StringParam { get, .. } => VariableKind::String { start: Some(get(defaults)) },
         Access::Calculated(_) | Access::Output(_) | Access::Peak(_) => real(None),
         Access::CalculatedBool(_) => VariableKind::Boolean { start: None },
