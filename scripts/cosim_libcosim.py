@@ -19,8 +19,10 @@ frame and reports the difference: both masters pass the same (t, h) pairs (nanos
 both specimens solve the same Newmark equations, so the runs agree to round-off (default tolerance
 1e-9 normalised RMS; the exit status is 1 above it).
 
-Limitation: libcosimpy 0.0.6 ignores Enumeration variables, so `layout` and `strategy` keep their
-defaults (DLST, strategy 1); the script refuses `--set layout=…`/`strategy=…`.
+libcosim drops Enumeration variables from its model description, so it cannot set `layout`,
+`strategy`, `signal.source`, `signal.units` or `hydraulics` themselves; DLST.fmu has an Integer
+mirror `NAME.code` of each (the same parameter), which this script sets for `--set NAME=CODE`
+(e.g. `--set layout=1 --set hydraulics=2`).
 """
 import argparse
 import os
@@ -55,13 +57,20 @@ def build_specimen_fmu(dest: str) -> str:
 
 
 def _set_initial(execution, index: int, variables: dict, name: str, value) -> None:
-    """Start value through libcosim, by the variable's type (Enumerations are not supported)."""
+    """Start value through libcosim, by the variable's type. libcosim drops Enumeration variables:
+    one of those is set through DLST.fmu's Integer mirror `NAME.code`, by its code."""
     from libcosimpy.CosimEnums import CosimVariableType
 
+    if name not in variables and f"{name}.code" in variables:
+        name = f"{name}.code"
+    if name not in variables:
+        raise ValueError(f"libcosim has no variable {name}")
     ref, kind = variables[name]
     if kind == CosimVariableType.REAL:
         ok = execution.real_initial_value(index, ref, float(value))
     elif kind == CosimVariableType.INTEGER:
+        if isinstance(value, str) or int(value) != value:
+            raise ValueError(f"{name} = {value!r}: libcosim sets it by its integer code")
         ok = execution.integer_initial_value(index, ref, int(value))
     elif kind == CosimVariableType.BOOLEAN:
         ok = execution.boolean_initial_value(index, ref, bool(value))
@@ -83,9 +92,6 @@ def run_libcosim(fmu: str, specimen_fmu: str, frame: ShearFrame, start_values: d
 
     if frame.n != STOREYS:
         raise ValueError(f"the specimen FMU has {STOREYS} storeys, the frame {frame.n}")
-    for name in ("layout", "strategy"):
-        if name in start_values:
-            raise ValueError(f"libcosimpy 0.0.6 ignores Enumeration variables: {name} cannot be set")
     log_output_level(CosimLogLevel.WARNING)  # libcosim traces every FMI call at its default level
     step_ns = round((t[1] - t[0]) * 1e9)
     n = len(t) - 1

@@ -177,6 +177,12 @@ pub fn interface_markdown() -> String {
          communication step. Value references never move: new variables are appended. The model behind the \
          names is [MODEL.md](MODEL.md); the sections cited in the descriptions are its sections.\n\n\
          ## Enumerations\n\n{enums}\n\
+         Each Enumeration parameter `NAME` also has an Integer mirror `NAME.code` (appended at the end of the \
+         table), for importers that do not handle Enumeration variables: libcosim (libcosimpy) drops them from \
+         its model description, its system-structure files included. The mirror is the same parameter under \
+         an Integer type: the same default, the same valid codes (any other is refused with the list), and a \
+         read of either gives the value set last. Set one of the two; both set to different codes is an \
+         `fmi2Error` at `fmi2ExitInitializationMode` naming both, since one of them would be ignored.\n\n\
          ## Variables\n\n{vars}\n\
          ## Capacity checks\n\n\
          At every record sample a step passes (and, when streaming, at every communication point) the FMU \

@@ -267,19 +267,23 @@ def test_sdof_on_the_ideal_table_matches_the_exact_solution(fmu, taft_values):
 
 # --------------------------------------------------------------------------- libcosim
 
-def test_libcosim_run_equals_fmpy_run(fmu, taft_values, tmp_path):
+@pytest.mark.parametrize("choices", [{}, {"layout": 1, "hydraulics": 2}], ids=["DLST linear", "EHST nonlinear"])
+def test_libcosim_run_equals_fmpy_run(fmu, taft_values, tmp_path, choices):
+    """libcosim sets the Enumerations `layout` and `hydraulics` through their Integer mirrors
+    (scripts/cosim_libcosim.py), fmpy through themselves: the coupled runs are equal."""
     frame = default_frame()
     t = co.comm_times(DURATION, 1e-3)
+    values = {**taft_values, **choices}
     specimen_fmu = cosim_libcosim.build_specimen_fmu(str(tmp_path))
-    lc = cosim_libcosim.run_libcosim(str(fmu), specimen_fmu, frame, taft_values, t)
-    run = co.cosimulate(str(fmu), frame, taft_values, t, scheme="explicit", order="parallel")
+    lc = cosim_libcosim.run_libcosim(str(fmu), specimen_fmu, frame, values, t)
+    run = co.cosimulate(str(fmu), frame, values, t, scheme="explicit", order="parallel")
     diffs = cosim_libcosim.compare_with_fmpy(lc, run)
     for name, (e, d) in diffs.items():
         print(f"{name}: NRMSE {e:.1e}, max |diff| {d:.1e}")
         assert e < 1e-9, name
     assert np.abs(lc["roof.drift"]).max() > 5e-3  # it really shook
-    with pytest.raises(ValueError, match="Enumeration"):
-        cosim_libcosim.run_libcosim(str(fmu), specimen_fmu, frame, {**taft_values, "layout": 1}, t)
+    with pytest.raises(ValueError, match="integer code"):
+        cosim_libcosim.run_libcosim(str(fmu), specimen_fmu, frame, {**values, "hydraulics": "nonlinear"}, t)
 
 
 # --------------------------------------------------------------------------- the commands
