@@ -222,6 +222,10 @@ FMUSIM_CASES = {
     "strategy 2": ({"strategy": 2}, False),
     "start value F_ext": ({"F_ext": 1500.0}, False),
     "input file F_ext": ({}, True),
+    "nonlinear": ({"hydraulics": 2}, False),
+    "nonlinear EHST": ({"hydraulics": 2, "layout": 1}, False),
+    "nonlinear strategy 2 input file F_ext": ({"hydraulics": 2, "strategy": 2}, True),
+    "nonlinear through hydraulics.code": ({"hydraulics.code": 2}, False),
 }
 
 
@@ -242,3 +246,32 @@ def test_fmusim_simulates_without_warnings_like_fmpy(fmu, tmp_path, case):
     assert p.returncode == 0, report
     assert not re.search(r"warning|error|discard|fatal", report, re.IGNORECASE), report
     assert_same_values_as_fmpy(out, fmpy_run(fmu, start_values, with_input), f"fmusim {case}")
+
+
+@pytest.mark.parametrize("start", [{}, {"hydraulics": 2}, {"hydraulics": 2, "layout": 1}],
+                         ids=["default", "nonlinear", "nonlinear EHST"])
+def test_fmutool_container_runs_the_fmu_like_fmpy(fmu, tmp_path, start):
+    """fmutool's FMU Manipulation Toolbox wraps DLST.fmu in a container FMU (`fmucontainer`): its
+    own binary loads ours, sets the START values (an Enumeration as an Integer) and steps it. Run by
+    fmpy, the container's outputs equal the FMU's own run with the same start values."""
+    shutil.copyfile(fmu, tmp_path / "DLST.fmu")
+    rows = ["rule;from_fmu;from_port;to_fmu;to_port", "FMU;DLST.fmu;;;"]
+    rows += [f"START;DLST.fmu;{name};{value};" for name, value in start.items()]
+    (tmp_path / "wrapped.csv").write_text("\n".join(rows) + "\n")
+    tool = Path(fmutool()).with_name("fmucontainer")
+    p = subprocess.run([str(tool), "-container", f"wrapped.csv:{H!r}", "-fmu-directory", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    container = tmp_path / "wrapped.fmu"
+    assert p.returncode == 0 and container.is_file(), p.stdout + p.stderr
+    assert not re.search(r"^(WARNING|ERROR)", p.stdout + p.stderr, re.MULTILINE), p.stdout + p.stderr
+    names = [v.name for v in fmpy.read_model_description(str(container)).modelVariables if v.causality == "output"]
+    assert "table.a" in names and "lower.Pa" in names, names
+    got = fmpy.simulate_fmu(str(container), stop_time=STOP, step_size=H, output_interval=H, output=names)
+    want = fmpy_run(fmu, start, False)
+    np.testing.assert_allclose(got["time"], want["time"], rtol=0, atol=1e-9)
+    for name in names:
+        scale = max(np.max(np.abs(want[name])), 1e-300)
+        np.testing.assert_allclose(got[name], want[name], rtol=1e-9, atol=1e-9 * scale, err_msg=name)
+    if start:  # the start values were applied: the default run differs
+        default = fmpy_run(fmu, {}, False)
+        assert np.abs(want["table.a"] - default["table.a"]).max() > 1e-3 * np.abs(default["table.a"]).max()

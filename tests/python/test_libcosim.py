@@ -10,6 +10,8 @@ included), so its users choose `layout`, `strategy`, `signal.source`, `signal.un
 way equal fmpy's runs set through the Enumerations.
 """
 
+import shutil
+
 import numpy as np
 import pytest
 from libcosimpy.CosimEnums import CosimErrorCode, CosimVariableType
@@ -95,3 +97,37 @@ def test_libcosim_run_equals_fmpy_run(fmu, md, vr, slaves, case):
         assert np.all(want["relative.u"] == 0), "the EHST has no upper table"
     else:
         assert np.abs(want["relative.u"]).max() > 1e-5
+
+
+def test_an_osp_system_structure_sets_the_mirrors(fmu, md, vr, slaves, tmp_path):
+    """The mirrors are plain Integers to libcosim's OspSystemStructure.xml too (README: an
+    `<Enumeration>` initial value there fails its schema): the nonlinear EHST set in the file ends
+    where fmpy's run set through the Enumerations ends."""
+    shutil.copyfile(fmu, tmp_path / "DLST.fmu")
+    (tmp_path / "OspSystemStructure.xml").write_text(f"""<?xml version="1.0" encoding="utf-8"?>
+<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
+  <StartTime>0.0</StartTime>
+  <BaseStepSize>{STEP_NS / 1e9!r}</BaseStepSize>
+  <Algorithm>fixedStep</Algorithm>
+  <Simulators>
+    <Simulator name="dlst" source="DLST.fmu">
+      <InitialValues>
+        <InitialValue variable="layout.code"><Integer value="1"/></InitialValue>
+        <InitialValue variable="hydraulics.code"><Integer value="2"/></InitialValue>
+      </InitialValues>
+    </Simulator>
+  </Simulators>
+</OspSystemStructure>
+""")
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_osp_config_file(osp_path=str(tmp_path))
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(0)}
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    n = 2000
+    assert execution.simulate_until(target_time=n * STEP_NS)
+    assert observer.last_integer_values(0, [refs["layout.code"], refs["hydraulics.code"]]) == [1, 2]
+    got = observer.last_real_values(0, [refs[name] for name in OBSERVED])
+    want = fmpy_run(slaves, md, vr, {"layout": 1, "hydraulics": 2}, n)
+    assert got == [want[name][-1] for name in OBSERVED]
+    assert want["lower.Pa"][-1] != fmpy_run(slaves, md, vr, {"layout": 1}, n)["lower.Pa"][-1]
