@@ -289,4 +289,18 @@ mod tests {
         apply(&mut c, &[Setting::new("m2", "-1", "t")]).unwrap();
         assert!(matches!(validate(&c), Err(Fail::Model(_))));
     }
+
+    /// The FMU's Integer mirrors are for importers without Enumerations; the CLI names the
+    /// Enumeration to set instead (one name per parameter, so "given twice" stays meaningful).
+    #[test]
+    fn a_mirror_points_at_its_enumeration() {
+        let mut c = Config::default();
+        let Err(Fail::Usage(e)) = apply(&mut c, &[Setting::new("hydraulics.code", "2", "--set hydraulics.code=2")])
+        else {
+            panic!("hydraulics.code was accepted")
+        };
+        assert!(e.contains("give --set hydraulics=2"), "{e}");
+        assert_eq!(c, Config::default());
+        assert!(!list().contains("hydraulics.code") && !names_for_help().contains(".code"));
+    }
 }
