@@ -222,3 +222,23 @@ def test_unstable_parameter_set_warns_then_discards_the_diverging_step(slaves, m
     assert all(math.isfinite(x) for x in s.getReal([vr[o] for o in outputs]))
     s.terminate()
     assert_fresh_instance_works(slaves, md, vr)
+
+
+def test_an_enumeration_and_its_integer_mirror_cannot_disagree_silently(slaves, md, vr):
+    """`layout` and `layout.code` are one parameter: a refused code through the mirror names the
+    mirror and sets nothing; both set to different codes is an fmi2Error at
+    fmi2ExitInitializationMode naming both; after fmi2Reset the mirror alone configures the run."""
+    s = slaves("mirror")
+    expect_error(slaves.log, lambda: s.setInteger([vr["hydraulics.code"]], [3]),
+                 FMI2_ERROR, "hydraulics.code = 3 is not one of 1 (linear), 2 (nonlinear)")
+    s.reset()
+    set_values(s, md, {"layout": 1, "layout.code": 2})
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    assert s.getInteger([vr["layout"], vr["layout.code"]]) == [2, 2]  # one value, the one set last
+    expect_error(slaves.log, s.exitInitializationMode, FMI2_ERROR,
+                 "layout = 1 (EHST) and layout.code = 2 (DLST) were both set", "set only one of them")
+    s.reset()
+    initialize(s, md, {"layout.code": 1, "hydraulics.code": 2})
+    assert s.getInteger([vr["layout"], vr["hydraulics"]]) == [1, 2]
+    assert s.getReal([vr["upper.omega_h"]]) == [0.0]  # the EHST has no upper loop
