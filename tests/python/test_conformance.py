@@ -3,7 +3,9 @@ public interface of docs/INTERFACE.md (names, causalities, units), plus the pack
 
 Independent tools catch different mistakes: fmpy checks the description's semantics, fmutool its
 own rule set, and the XSD the raw XML that both of them parse leniently. The FMU Compliance
-Checker and Reference-FMUs' fmusim then run the FMU as third-party masters.
+Checker and Reference-FMUs' fmusim then run the FMU as third-party masters, and fmutool's
+fmucontainer wraps it in a container FMU whose own binary sets its start values and steps it (the
+nonlinear model too; fmuCheck sets no parameters, so it runs the default only).
 """
 
 import re
