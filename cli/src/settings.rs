@@ -5,7 +5,7 @@
 use crate::Fail;
 use dlst::choice::{choices, Item};
 use dlst::config::{Config, Source};
-use dlst::fmi::variables::{by_name, variables, Access, Variable};
+use dlst::fmi::variables::{by_name, choice_param, variables, Access, Variable};
 
 /// One parameter assignment and where it came from (for error messages).
 #[derive(Clone, Debug, PartialEq)]
@@ -96,6 +96,14 @@ fn set_one(config: &mut Config, s: &Setting) -> Result<(), Fail> {
             set(config, x);
         }
         Access::StringParam { set, .. } => set(config, value),
+        Access::Mirror { of } => {
+            let (name, ..) = choice_param(*of);
+            return Err(Fail::Usage(format!(
+                "{}: {} is {name} as an Integer, for FMU importers without Enumeration variables; give --set \
+                 {name}={value}",
+                s.origin, s.name
+            )));
+        }
         _ => {
             let what = match var.causality() {
                 model_description::Causality::CalculatedParameter => {
@@ -280,5 +288,19 @@ mod tests {
         assert!(matches!(apply(&mut c, &[Setting::new("signal.seed", "1.5", "t")]), Err(Fail::Usage(_))));
         apply(&mut c, &[Setting::new("m2", "-1", "t")]).unwrap();
         assert!(matches!(validate(&c), Err(Fail::Model(_))));
+    }
+
+    /// The FMU's Integer mirrors are for importers without Enumerations; the CLI names the
+    /// Enumeration to set instead (one name per parameter, so "given twice" stays meaningful).
+    #[test]
+    fn a_mirror_points_at_its_enumeration() {
+        let mut c = Config::default();
+        let Err(Fail::Usage(e)) = apply(&mut c, &[Setting::new("hydraulics.code", "2", "--set hydraulics.code=2")])
+        else {
+            panic!("hydraulics.code was accepted")
+        };
+        assert!(e.contains("give --set hydraulics=2"), "{e}");
+        assert_eq!(c, Config::default());
+        assert!(!list().contains("hydraulics.code") && !names_for_help().contains(".code"));
     }
 }

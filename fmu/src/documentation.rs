@@ -5,7 +5,7 @@
 use dlst::capacity::{CHECKS, WATCHDOG_FACTOR};
 use dlst::config::Config;
 use dlst::fmi::dlst::DlstFmu;
-use dlst::fmi::variables::{enumerations, variables, Access};
+use dlst::fmi::variables::{choice_param, enumerations, variables, Access, EnumType};
 use dlst::fmi::Model;
 use dlst::plant::{Rate, OUTPUTS};
 use dlst::signal::{Parts, BUTTERWORTH_ORDER};
@@ -82,15 +82,18 @@ impl Markup {
     }
 }
 
+/// Code `v` of Enumeration type `ty` as "2 (DLST)".
+fn item_text(v: i32, ty: &EnumType) -> String {
+    let item = ty.items.iter().find(|(_, value, _)| *value == v).map_or("", |(name, _, _)| name);
+    format!("{v} ({item})")
+}
+
 /// The default of a parameter as text, read through the FMU model itself.
 fn default_text(vr: u32, access: &Access, model: &mut DlstFmu) -> String {
     match access {
         Access::RealParam { .. } => model.get_real(vr).ok().and_then(format_f64).unwrap_or_default(),
-        Access::EnumParam { ty, .. } => {
-            let v = model.get_integer(vr).unwrap_or_default();
-            let item = ty.items.iter().find(|(_, value, _)| *value == v).map_or("", |(name, _, _)| name);
-            format!("{v} ({item})")
-        }
+        Access::EnumParam { ty, .. } => item_text(model.get_integer(vr).unwrap_or_default(), ty),
+        Access::Mirror { of } => item_text(model.get_integer(vr).unwrap_or_default(), &choice_param(*of).1),
         Access::BoolParam { .. } => model.get_boolean(vr).map(|v| v.to_string()).unwrap_or_default(),
         Access::IntParam { .. } => model.get_integer(vr).map(|v| v.to_string()).unwrap_or_default(),
         Access::StringParam { .. } => format!("\"{}\"", model.get_string(vr).unwrap_or_default()),
@@ -208,6 +211,12 @@ pub fn interface_markdown() -> String {
          communication step unless their derivatives are set (below). Value references never move: new variables are appended. The model behind the \
          names is [MODEL.md](MODEL.md); the sections cited in the descriptions are its sections.\n\n\
          ## Enumerations\n\n{enums}\n\
+         Each Enumeration parameter `NAME` also has an Integer mirror `NAME.code` (appended at the end of the \
+         table), for importers that do not handle Enumeration variables: libcosim (libcosimpy) drops them from \
+         its model description, its system-structure files included. The mirror is the same parameter under \
+         an Integer type: the same default, the same valid codes (any other is refused with the list), and a \
+         read of either gives the value set last. Set one of the two; both set to different codes is an \
+         `fmi2Error` at `fmi2ExitInitializationMode` naming both, since one of them would be ignored.\n\n\
          ## Variables\n\n{vars}\n\
          ## Capacity checks\n\n\
          At every record sample a step passes (and, when streaming, at every communication point) the FMU \
