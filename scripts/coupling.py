@@ -123,10 +123,24 @@ class TableFMU:
         self.slave.setReal(self.vr_f, [force])
         self.slave.doStep(t, h)
 
+    def ramp_step(self, t: float, h: float, start: float, end: float) -> float:
+        """One communication step with F_ext the ramp from `start` at t to `end` at t + h
+        (fmi2SetRealInputDerivatives, integrated exactly by the linear model); returns table.a at
+        t + h with F_ext = end."""
+        self.slave.setReal(self.vr_f, [start])
+        self.slave.setRealInputDerivatives(self.vr_f, [1], [(end - start) / h])
+        self.slave.doStep(t, h)
+        return self.motion(end)[2]
+
     def motion(self, force: float) -> tuple:
         """(table.u, table.v, table.a, ref.a) now, with F_ext = force (table.a feeds F_ext through)."""
         self.slave.setReal(self.vr_f, [force])
         return tuple(self.slave.getReal(self.vr_motion)) + (self.slave.getReal(self.vr_ref)[0],)
+
+    def linear(self) -> bool:
+        """The linearised hydraulics (`hydraulics` = 1): the table is linear time-invariant, so its
+        response to F_ext's ramp over a step of a given length is the same at every step."""
+        return self.slave.getInteger([self.vars["hydraulics"].valueReference])[0] == 1
 
     def feedthrough(self) -> float:
         """∂table.a/∂F_ext now (fmi2GetDirectionalDerivative): 1/m2, or 1/(m1 + m2) for the EHST."""
@@ -208,6 +222,8 @@ def couple(table: TableFMU, spec, t: np.ndarray, scheme: str = "iterative", orde
     motion = np.zeros((n_points, 4))
     iterations = np.zeros(n_points - 1, dtype=int)
     f_n = f_prev = 0.0                 # base shear at t_n and t_{n−1}
+    slopes = {}                        # jacobian: ∂table.a(t + h)/∂F_ext(t + h) over a ramp, per step h
+    linear = scheme == "jacobian" and table.linear()
     motion[0] = table.motion(0.0)
     if observe:
         observe(0)
@@ -221,10 +237,18 @@ def couple(table: TableFMU, spec, t: np.ndarray, scheme: str = "iterative", orde
             f_new = spec.base_force()
             iterations[k] = 1
         elif scheme == "jacobian":
-            held = 1.5 * f_n - 0.5 * f_prev   # the force extrapolated to the middle of the step
-            table.step(tk, h, held)
-            a_held, slope = table.motion(held)[2], table.feedthrough()
-            f_new, iterations[k] = solve_interface(spec, h, a_held, slope, held, tol, max_iter, tk)
+            table.save()
+            guess = 2.0 * f_n - f_prev   # linear predictor of the end force
+            a_guess = table.ramp_step(tk, h, f_n, guess)
+            slope = slopes.get(h) if linear else None
+            if slope is None:  # probe: the same step with the end force moved by m2·1 m/s²
+                delta = 1.0 / table.feedthrough()
+                table.restore()
+                slope = (table.ramp_step(tk, h, f_n, guess + delta) - a_guess) / delta
+                slopes[h] = slope
+            f_new, iterations[k] = solve_interface(spec, h, a_guess, slope, guess, tol, max_iter, tk)
+            table.restore()
+            table.ramp_step(tk, h, f_n, f_new)
             motion[k + 1] = table.motion(f_new)
         else:
             table.save()
