@@ -222,7 +222,7 @@ def couple(table: TableFMU, spec, t: np.ndarray, scheme: str = "iterative", orde
     motion = np.zeros((n_points, 4))
     iterations = np.zeros(n_points - 1, dtype=int)
     f_n = f_prev = 0.0                 # base shear at t_n and t_{n−1}
-    slopes = {}                        # jacobian: ∂table.a(t + h)/∂F_ext(t + h) over a ramp, per step h
+    slopes = {}                        # jacobian: ∂table.a(t + h)/∂F_ext(t + h) over a ramp, per step h in ns
     linear = scheme == "jacobian" and table.linear()
     motion[0] = table.motion(0.0)
     if observe:
@@ -240,12 +240,12 @@ def couple(table: TableFMU, spec, t: np.ndarray, scheme: str = "iterative", orde
             table.save()
             guess = 2.0 * f_n - f_prev   # linear predictor of the end force
             a_guess = table.ramp_step(tk, h, f_n, guess)
-            slope = slopes.get(h) if linear else None
+            slope = slopes.get(round(h * 1e9)) if linear else None
             if slope is None:  # probe: the same step with the end force moved by m2·1 m/s²
                 delta = 1.0 / table.feedthrough()
                 table.restore()
                 slope = (table.ramp_step(tk, h, f_n, guess + delta) - a_guess) / delta
-                slopes[h] = slope
+                slopes[round(h * 1e9)] = slope
             f_new, iterations[k] = solve_interface(spec, h, a_guess, slope, guess, tol, max_iter, tk)
             table.restore()
             table.ramp_step(tk, h, f_n, f_new)

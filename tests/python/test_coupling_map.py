@@ -15,7 +15,7 @@ from conftest import REPO
 
 sys.path.insert(0, str(REPO / "scripts"))
 import coupling_map as cm  # noqa: E402
-from coupling import comm_times, run_table_alone  # noqa: E402
+from coupling import TableFMU, comm_times, couple, run_table_alone  # noqa: E402
 from dlst_metrics import nrmse  # noqa: E402
 
 DURATION = 1.0
@@ -94,37 +94,45 @@ def test_a_light_resonant_specimen_cell_converges_at_the_schemes_orders(fmu, taf
     assert rows[("iterative", 1e-3)]["e_force"] < rows[("explicit", 1e-3)]["e_force"] / 10
 
 
-@pytest.mark.slow
-def test_the_jacobian_limit_is_the_coupled_mode_with_a_newmark_specimen(fmu, taft_values):
-    """20 t at 300 Hz on the 10 t upper table, 1 ms, the first 3 s: the coupled mode is at
-    √(1 + M/m2)·300 = 520 Hz, beyond the step's Nyquist frequency (500 Hz). Integrated exactly, the
-    specimen keeps the jacobian scheme within 2 % of the iterative one; integrated by Newmark's rule
-    (OpenSees), which puts that mode at (2/h)·atan(ωh/2) = 326 Hz without dissipation, the jacobian
-    scheme's explicit table step (the force extrapolated to the middle of the step) removes more than
-    the mode's 2 % damping and the difference grows at 326 Hz; 5 % damping or a 0.5 ms step hold it."""
-    duration = 3.0
+def test_jacobian_scheme_holds_a_heavy_stiff_storey_at_1_ms(fmu, taft_values):
+    """20 t at 300 Hz on the 10 t upper table, 1 ms, the first 3 s. The table–specimen mode,
+    √(1 + M/m2)·300 = 520 Hz, lies beyond the step's Nyquist frequency (500 Hz), and Newmark's rule
+    (OpenSees) puts it at (2/h)·atan(ωh/2) = 326 Hz without numerical dissipation: a table step with
+    the force extrapolated over the step removed more than the mode's 2 % damping and the run grew.
+    The jacobian scheme passes F_ext as the ramp from F_n to F_{n+1} (fmi2SetRealInputDerivatives) and
+    solves F_{n+1} with the slope of table.a(t_{n+1}) in F_{n+1} over that ramp, so every step is the
+    monolithic coupled step: within 1 % of the exact coupled system for both specimen integrators,
+    with exactly two table steps per communication step (predictor, corrector) and one probe."""
+    duration, h = 3.0, 1e-3
+    storey = cm.Storey(2 * M2, 300.0)
+    reference = cm.run(str(fmu), taft_values, storey, comm_times(duration, 6.25e-5), "iterative")
+    t = comm_times(duration, h)
+    for integrator in ("exact", "newmark"):
+        table = TableFMU(str(fmu), taft_values)
+        steps = [0]
+        do_step = table.slave.doStep
 
-    def gap(storey, h, integrator):
-        t = comm_times(duration, h)
-        j, i = (cm.run(str(fmu), taft_values, storey, t, s, integrator) for s in ("jacobian", "iterative"))
-        assert j.failure is None and i.failure is None
-        return j.force - i.force, i.force
+        def counted(*args):
+            steps[0] += 1
+            return do_step(*args)
 
-    d, ref = gap(cm.Storey(2 * M2, 300.0), 1e-3, "newmark")
-    half = len(d) // 2
-    late, early = np.abs(d[-200:]).max(), np.abs(d[half - 200:half]).max()
-    spectrum = np.abs(np.fft.rfft(d[half:] * np.hanning(len(d) - half)))
-    peak = np.fft.rfftfreq(len(d) - half, 1e-3)[np.argmax(spectrum)]
-    print(f"\nNewmark, 1 ms: jacobian − iterative grows {late / early:.0f}× over 1.5 s, at {peak:.0f} Hz")
-    assert nrmse(d + ref, ref) > 1.0 and late > 100 * early
-    assert peak == pytest.approx(2e3 * math.atan(math.pi * 1e-3 * 300 * math.sqrt(3)) / (2 * math.pi), rel=0.02)
-    for storey, h, integrator in ((cm.Storey(2 * M2, 300.0), 1e-3, "exact"),
-                                  (cm.Storey(2 * M2, 300.0, 0.05), 1e-3, "newmark"),
-                                  (cm.Storey(2 * M2, 300.0), 5e-4, "newmark")):
-        d, ref = gap(storey, h, integrator)
-        print(f"{integrator}, ζ = {storey.zeta}, {h * 1e3:g} ms: jacobian vs iterative "
-              f"NRMSE {nrmse(d + ref, ref):.2e}")
-        assert nrmse(d + ref, ref) < 0.02
+        table.slave.doStep = counted
+        spec = storey.model(integrator)
+        force = np.zeros(len(t))
+
+        def observe(k):
+            force[k] = spec.base_force()
+
+        try:
+            motion, _ = couple(table, spec, t, "jacobian", tol=1e-9 * storey.mass * cm.G, observe=observe)
+        finally:
+            table.close()
+        e_force = nrmse(force, reference.force[::16])
+        e_table = nrmse(motion[:, 2], reference.table_a[::16])
+        print(f"\n{integrator}: jacobian at 1 ms, NRMSE {100 * e_force:.3g} % (F_ext), {100 * e_table:.3g} % "
+              f"(table.a); {steps[0]} table steps for {len(t) - 1} communication steps")
+        assert max(e_force, e_table) < 0.01
+        assert steps[0] == 2 * (len(t) - 1) + 1
 
 
 def test_the_map_command(fmu, taft, tmp_path):
