@@ -476,7 +476,7 @@ def main():
           + (f"; Steel01 yield forces {listed(nonlinear.yield_forces)} N, b = {nonlinear.hardening}"
              if nonlinear else ""))
     print(f"table: {args.fmu}, start values {start_values or 'defaults'}; {len(t) - 1} steps of {args.step} s")
-    detail = {"explicit": f" ({args.order})", "jacobian": f" (FMU directional derivative, rtol {args.rtol})"}
+    detail = {"explicit": f" ({args.order})", "jacobian": f" (F_ext ramped over the step, loop solved with the ramp's ∂table.a/∂F_ext, rtol {args.rtol})"}
     print(f"coupling: {args.scheme}" + detail.get(args.scheme, f" (Gauss–Seidel, rtol {args.rtol}, "
                                                                f"relaxation {args.relaxation})"))
     runs, summaries, bares = compare(args.fmu, frame, start_values, t, layouts, nonlinear=nonlinear,

@@ -17,14 +17,19 @@ Schemes (`couple(..., scheme=...)`):
   the force's: one step, a first-order error in h. `order="parallel"`: both step from the other's
   values at the start of the step (Jacobi, what libcosim's fixed-step algorithm does; a lag on
   both sides, so about twice the error).
-- jacobian: explicit in the table's state (it steps once, holding the force extrapolated to the
-  middle of the step from the last two communication points), but the algebraic loop at the end
-  of the step is solved: `table.a` responds to `F_ext` at once (∂table.a/∂F_ext = 1/m2, from
-  fmi2GetDirectionalDerivative), so the force F with F = specimen(table.a held +
-  ∂table.a/∂F_ext·(F − F held)) is found by stepping the specimen alone (reverted, secant, exact
-  after two steps for a linear specimen) and set before the table's outputs are read. That removes
-  the instability of the explicit scheme for a specimen heavier than m2 (the lagged force through
-  the direct path), at one table step per step.
+- jacobian: the interface-Jacobian scheme, a fixed two table steps per step. F_ext is passed as
+  the ramp from F_n to F_{n+1} (fmi2SetRealInputDerivatives; the linear model integrates it
+  exactly), so table.a(t_{n+1}) is affine in F_{n+1}: a(F) = a_p + S·(F − F_p). The table steps
+  once from a saved state with the predicted end force F_p (extrapolated from the last two points),
+  the specimen alone solves F = specimen(a(F)) (reverted, secant, exact after two steps for a
+  linear specimen), and the table steps again from the saved state on the ramp to that F: every
+  step is then the monolithic coupled step, with no lag to extrapolate. S, the instantaneous
+  ∂table.a/∂F_ext = 1/m2 plus the state's response to the ramp, is measured by one probe step
+  (the end force moved by m2·1 m/s²); with the linear hydraulics the table is time-invariant and
+  one probe per step length serves the run, with the nonlinear one each step probes again (three
+  table steps). It holds heavy, stiff specimens at 1 ms (20 t at 300 Hz on m2 = 10 t, where the
+  held, extrapolated force diverged) and is about half the iterative scheme's error, whose force is
+  held constant over the step.
 - iterative: Gauss–Seidel within the step. The FMU state is saved (fmi2GetFMUstate) and the
   specimen's committed state is remembered; each iteration restores both, steps the table with the
   force guess, steps the specimen with the resulting table motion and compares the new base shear

@@ -108,9 +108,9 @@ def test_rigid_specimen_equals_added_mass(fmu, taft_values, layout):
 def test_jacobian_scheme_holds_a_heavy_rigid_specimen(fmu, taft_values):
     """A 12 t rigid mass on the 10 t upper table at 1 ms: the explicit scheme diverges (the lagged
     force through table.a's direct dependence on F_ext, ratio M/m2 > 1) and the watchdog ends the
-    run; the jacobian scheme, which solves that algebraic loop with ∂table.a/∂F_ext from
-    fmi2GetDirectionalDerivative, gives the motion of the same controller carrying m2 + M within
-    1 %, second order in the step. The reference keeps the isolation dashpot, which the FMU sizes
+    run; the jacobian scheme, which passes F_ext as a ramp over the step and solves that algebraic
+    loop with the slope of table.a in the end force, gives the motion of the same controller
+    carrying m2 + M within 1 % (0.17 % at 1 ms), second order in the step. The reference keeps the isolation dashpot, which the FMU sizes
     from m2 (c = 2·ζ·sqrt(k·m2)), by scaling isolation.zeta."""
     mass = 12000.0
     same_controller = coupling_map.same_controller(str(fmu), taft_values, mass)
@@ -281,6 +281,6 @@ def test_commands(fmu, taft, tmp_path):
     assert png.stat().st_size > 10_000
     out = run_script("scripts/cosim_opensees.py", "--fmu", str(fmu), "--record", str(taft), "--duration", "0.2",
                      "--scheme", "jacobian", "--layouts", "dlst", "--png", "")
-    assert "coupling: jacobian (FMU directional derivative" in out and "DLST coupled" in out, out
+    assert "coupling: jacobian (F_ext ramped over the step" in out and "DLST coupled" in out, out
     out = run_script("scripts/cosim_libcosim.py", "--fmu", str(fmu), "--record", str(taft), "--duration", "0.5")
     assert "equal within tolerance" in out
