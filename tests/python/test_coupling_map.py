@@ -107,7 +107,7 @@ def test_jacobian_scheme_holds_a_heavy_stiff_storey_at_1_ms(fmu, taft_values):
     storey = cm.Storey(2 * M2, 300.0)
     reference = cm.run(str(fmu), taft_values, storey, comm_times(duration, 6.25e-5), "iterative")
     t = comm_times(duration, h)
-    for integrator in ("exact", "newmark"):
+    for integrator in ("newmark", "exact"):
         table = TableFMU(str(fmu), taft_values)
         steps = [0]
         do_step = table.slave.doStep
