@@ -187,20 +187,20 @@ def run_table_alone(fmu: str, start_values: dict, t: np.ndarray) -> dict:
     return {"t": t, "table.u": rows[:, 0], "table.v": rows[:, 1], "table.a": rows[:, 2], "ref.a": rows[:, 3]}
 
 
-def solve_interface(spec, h: float, a_held: float, slope: float, f_held: float, tol: float, max_iter: int,
-                     t: float) -> tuple:
+def solve_interface(spec, h: float, a_guess: float, slope: float, f_guess: float, tol: float, max_iter: int,
+                    t: float) -> tuple:
     """The jacobian scheme's algebraic loop at the end of a step: the force F with
-    F = S(a_held + slope·(F − f_held)), S the specimen's base shear after a step to the base
-    acceleration given. The table's acceleration is affine in F_ext at one instant (slope =
-    ∂table.a/∂F_ext from the FMU), so the table is not stepped again; the specimen is (reverted
-    each time) in a secant iteration, exact after two evaluations for a linear specimen.
+    F = S(a_guess + slope·(F − f_guess)), S the specimen's base shear after a step to the base
+    acceleration given. The table's end acceleration is affine in the end force of the ramp
+    (slope measured by `couple`), so the table is not stepped in the loop; the specimen is
+    (reverted each time) in a secant iteration, exact after two evaluations for a linear specimen.
     Returns (F, specimen steps)."""
     spec.checkpoint()
-    force, previous = f_held, None
+    force, previous = f_guess, None
     for it in range(1, max_iter + 1):
         if it > 1:
             spec.revert()
-        spec.step(h, a_held + slope * (force - f_held))
+        spec.step(h, a_guess + slope * (force - f_guess))
         r = spec.base_force() - force
         if abs(r) <= tol:
             return spec.base_force(), it
