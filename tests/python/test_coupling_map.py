@@ -94,6 +94,30 @@ def test_a_light_resonant_specimen_cell_converges_at_the_schemes_orders(fmu, taf
     assert rows[("iterative", 1e-3)]["e_force"] < rows[("explicit", 1e-3)]["e_force"] / 10
 
 
+def jacobian_run(fmu, values: dict, storey, t: np.ndarray, integrator: str = "exact") -> tuple:
+    """The jacobian scheme coupling `storey` on the grid t: (F_ext, table.a, table steps taken)."""
+    table = TableFMU(str(fmu), values)
+    steps = [0]
+    do_step = table.slave.doStep
+
+    def counted(*args):
+        steps[0] += 1
+        return do_step(*args)
+
+    table.slave.doStep = counted
+    spec = storey.model(integrator)
+    force = np.zeros(len(t))
+
+    def observe(k):
+        force[k] = spec.base_force()
+
+    try:
+        motion, _ = couple(table, spec, t, "jacobian", tol=1e-9 * storey.mass * cm.G, observe=observe)
+    finally:
+        table.close()
+    return force, motion[:, 2], steps[0]
+
+
 def test_jacobian_scheme_holds_a_heavy_stiff_storey_at_1_ms(fmu, taft_values):
     """20 t at 300 Hz on the 10 t upper table, 1 ms, the first 3 s. The table–specimen mode,
     √(1 + M/m2)·300 = 520 Hz, lies beyond the step's Nyquist frequency (500 Hz), and Newmark's rule
@@ -103,36 +127,33 @@ def test_jacobian_scheme_holds_a_heavy_stiff_storey_at_1_ms(fmu, taft_values):
     solves F_{n+1} with the slope of table.a(t_{n+1}) in F_{n+1} over that ramp, so every step is the
     monolithic coupled step: within 1 % of the exact coupled system for both specimen integrators,
     with exactly two table steps per communication step (predictor, corrector) and one probe."""
-    duration, h = 3.0, 1e-3
+    duration = 3.0
     storey = cm.Storey(2 * M2, 300.0)
     reference = cm.run(str(fmu), taft_values, storey, comm_times(duration, 6.25e-5), "iterative")
-    t = comm_times(duration, h)
+    t = comm_times(duration, 1e-3)
     for integrator in ("newmark", "exact"):
-        table = TableFMU(str(fmu), taft_values)
-        steps = [0]
-        do_step = table.slave.doStep
-
-        def counted(*args):
-            steps[0] += 1
-            return do_step(*args)
-
-        table.slave.doStep = counted
-        spec = storey.model(integrator)
-        force = np.zeros(len(t))
-
-        def observe(k):
-            force[k] = spec.base_force()
-
-        try:
-            motion, _ = couple(table, spec, t, "jacobian", tol=1e-9 * storey.mass * cm.G, observe=observe)
-        finally:
-            table.close()
-        e_force = nrmse(force, reference.force[::16])
-        e_table = nrmse(motion[:, 2], reference.table_a[::16])
+        force, table_a, steps = jacobian_run(fmu, taft_values, storey, t, integrator)
+        e_force, e_table = nrmse(force, reference.force[::16]), nrmse(table_a, reference.table_a[::16])
         print(f"\n{integrator}: jacobian at 1 ms, NRMSE {100 * e_force:.3g} % (F_ext), {100 * e_table:.3g} % "
-              f"(table.a); {steps[0]} table steps for {len(t) - 1} communication steps")
+              f"(table.a); {steps} table steps for {len(t) - 1} communication steps")
         assert max(e_force, e_table) < 0.01
-        assert steps[0] == 2 * (len(t) - 1) + 1
+        assert steps == 2 * (len(t) - 1) + 1
+
+
+def test_jacobian_scheme_probes_every_step_with_the_nonlinear_hydraulics(fmu, taft_values):
+    """With `hydraulics` = 2 the table is not time-invariant, so the jacobian scheme measures the
+    slope of table.a in the ramp's end force at every step (three table steps per step): the 20 t,
+    300 Hz storey at 1 ms then stays within 1 % of the iterative scheme at 0.25 ms on the same
+    nonlinear table."""
+    values = {**taft_values, "hydraulics": 2}
+    storey = cm.Storey(2 * M2, 300.0)
+    reference = cm.run(str(fmu), values, storey, comm_times(DURATION, 2.5e-4), "iterative")
+    t = comm_times(DURATION, 1e-3)
+    force, table_a, steps = jacobian_run(fmu, values, storey, t)
+    e = max(nrmse(force, reference.force[::4]), nrmse(table_a, reference.table_a[::4]))
+    print(f"\nnonlinear hydraulics: jacobian at 1 ms, NRMSE {100 * e:.3g} %, {steps} table steps")
+    assert e < 0.01
+    assert steps == 3 * (len(t) - 1)
 
 
 def test_the_map_command(fmu, taft, tmp_path):
