@@ -190,7 +190,7 @@ def run_table_alone(fmu: str, start_values: dict, t: np.ndarray) -> dict:
 def solve_interface(spec, h: float, a_guess: float, slope: float, f_guess: float, tol: float, max_iter: int,
                     t: float) -> tuple:
     """The jacobian scheme's algebraic loop at the end of a step: the force F with
-    F = S(a_guess + slope·(F − f_guess)), S the specimen's base shear after a step to the base
+    F = V(a_guess + slope·(F − f_guess)), V the specimen's base shear after a step to the base
     acceleration given. The table's end acceleration is affine in the end force of the ramp
     (slope measured by `couple`), so the table is not stepped in the loop; the specimen is
     (reverted each time) in a secant iteration, exact after two evaluations for a linear specimen.
