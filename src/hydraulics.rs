@@ -120,7 +120,7 @@ impl Chambers {
     /// `(Pa', Pb', Qa, Qb)` at spool opening `xv`, pressures `pa, pb`, piston position `y` and
     /// velocity `y_rate` relative to the cylinder, with the cavitation floor: a chamber at or
     /// below 0 Pa does not lose pressure.
-    #[inline]
+    #[inline(always)]
     pub fn pressure_rates(&self, xv: f64, pa: f64, pb: f64, y: f64, y_rate: f64) -> (f64, f64, f64, f64) {
         let (qa, qb) = self.flows(xv, pa, pb);
         let (va, vb) = self.volumes(y);
@@ -135,6 +135,30 @@ impl Chambers {
             dpb = dpb.max(0.0);
         }
         (dpa, dpb, qa, qb)
+    }
+
+    /// `(∂Pa'/∂Pa, ∂Pb'/∂Pb)` (1/s, ≤ 0) at spool opening `xv`, pressures `pa, pb` and piston
+    /// position `y`: each chamber's pressure against its own orifice and the cross-port leakage.
+    /// These are the stiff rates of the loop (up to ≈ 10⁵ 1/s in the laminar band of an open
+    /// valve), which the integrator treats exponentially ([`crate::sim`]).
+    #[inline]
+    pub fn pressure_decay(&self, xv: f64, pa: f64, pb: f64, y: f64) -> (f64, f64) {
+        let x = xv.clamp(-1.0, 1.0);
+        let k = self.k_orifice * x.abs();
+        // The pressure drops across the orifices chamber a and b are connected through.
+        let (da, db) = if x >= 0.0 { (self.ps - pa, pb - self.pr) } else { (pa - self.pr, self.ps - pb) };
+        let (va, vb) = self.volumes(y);
+        (-self.beta_e / va * (k * self.slope(da) + self.kce), -self.beta_e / vb * (k * self.slope(db) + self.kce))
+    }
+
+    /// `g'(Δp)`: `1/(2·sqrt|Δp|)`, `1/sqrt(p_lam)` in the laminar band.
+    #[inline]
+    fn slope(&self, dp: f64) -> f64 {
+        if dp.abs() >= self.p_lam {
+            0.5 / dp.abs().sqrt()
+        } else {
+            1.0 / self.sqrt_p_lam
+        }
     }
 
     /// End-cushion force (N) beyond ±stroke, 0 inside.
@@ -161,16 +185,14 @@ impl Chambers {
         self.area * (pa - pb) + self.stop_force(y, y_rate) - self.friction(y_rate)
     }
 
-    /// Largest eigenvalue magnitude (1/s) of the actuator's fastest real modes that an explicit
-    /// integrator must resolve, for a load of mass `mass` (kg): a chamber's pressure against its
-    /// own orifice and leakage, in the laminar band of a fully open valve (the steepest flow law
-    /// can be) with the chamber at its smallest volume within the stroke, and the Coulomb
-    /// friction's velocity band.
+    /// Largest eigenvalue magnitude (1/s) of the actuator's modes that the explicit part of the
+    /// integrator must resolve, for a load of mass `mass` (kg): the end cushion (mass on
+    /// `k_s`, damped by `c_s`) and the Coulomb friction's velocity band. The chamber pressures'
+    /// own rates, the stiffest by far, are integrated exponentially and set no bound.
     pub fn stiffness(&self, mass: f64) -> f64 {
-        let v_min = (self.v0 - self.area * self.stroke).max(0.1 * self.v0);
-        let pressure = self.beta_e / v_min * (self.k_orifice / self.sqrt_p_lam + 2.0 * self.kce);
+        let cushion = (self.k_stop / mass).sqrt() + self.c_stop / mass;
         let friction = (self.fc / FRICTION_VELOCITY + self.b) / mass;
-        pressure.max(friction)
+        cushion.max(friction)
     }
 
     /// Supply and return pressure (Pa).

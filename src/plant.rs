@@ -48,6 +48,9 @@ pub enum State {
 /// Number of possible states.
 pub const NX: usize = 20;
 
+/// The chamber-pressure states of the nonlinear model: `Pa`, `Pb` lower, `Pa`, `Pb` upper.
+pub const CHAMBER_PRESSURES: [State; 4] = [State::Pl1, State::Pb1, State::Pl2, State::Pb2];
+
 /// Inputs of the closed loop; the reference parts are interpolated over a step, the others held.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(usize)]
@@ -227,7 +230,7 @@ impl ServoModel for Chambers {
         Chambers::force(self, p[0], p[1], y, y_rate)
     }
 
-    #[inline]
+    #[inline(always)]
     fn rates(&self, xv: f64, p: [f64; 2], y: f64, y_rate: f64) -> ([f64; 2], Pressures) {
         let (dpa, dpb, qa, qb) = self.pressure_rates(xv, p[0], p[1], y, y_rate);
         ([dpa, dpb], Pressures { pl: p[0] - p[1], pa: p[0], pb: p[1], q: 0.5 * (qa + qb) })
@@ -323,7 +326,21 @@ impl ClosedLoop<Chambers> {
         (&self.lower.model, &self.upper.model)
     }
 
-    /// Largest real-mode eigenvalue magnitude (1/s) an explicit integrator must resolve
+    /// The chamber pressures' own rates `∂P'/∂P` (1/s, [`Chambers::pressure_decay`]) in state
+    /// `x`, in the order of [`CHAMBER_PRESSURES`] (0 for an actuator not in use).
+    #[inline]
+    pub fn pressure_decay(&self, x: &[f64; NX]) -> [f64; 4] {
+        use State::*;
+        let (y1, y2) = self.pistons(x);
+        let (a1, b1) = self.lower.model.pressure_decay(x[Xv1 as usize], x[Pl1 as usize], x[Pb1 as usize], y1.0);
+        let (a2, b2) = match self.layout {
+            Layout::Dlst => self.upper.model.pressure_decay(x[Xv2 as usize], x[Pl2 as usize], x[Pb2 as usize], y2.0),
+            Layout::Ehst => (0.0, 0.0),
+        };
+        [a1, b1, a2, b2]
+    }
+
+    /// Largest eigenvalue magnitude (1/s) the explicit part of the integrator must resolve
     /// ([`Chambers::stiffness`]) over the actuators in use.
     pub fn stiffness(&self) -> f64 {
         let lower = self.lower.model.stiffness(self.m1);

@@ -9,7 +9,7 @@ use crate::design::Design;
 use crate::hydraulics::Chambers;
 use crate::lti::{Discrete, EigenError, LinearSystem};
 use crate::params::{HydraulicsModel, Params};
-use crate::plant::{ClosedLoop, Input, Output, State, FIRST_ORDER_HOLD, NW, NX, NY};
+use crate::plant::{ClosedLoop, Input, Output, State, CHAMBER_PRESSURES, FIRST_ORDER_HOLD, NW, NX, NY};
 use crate::signal::{Parts, Reference};
 use nalgebra::Complex;
 use std::sync::Arc;
@@ -269,17 +269,22 @@ impl Exact {
 }
 
 /// RK4's real-axis stability limit is `h·|λ| ≤ 2.785`; the internal step keeps `h·|λ| ≤ 2`
-/// for the stiffest mode [`ClosedLoop::stiffness`] bounds.
+/// for the stiffest mode of the explicit part that [`ClosedLoop::stiffness`] bounds.
 const RK4_STABLE: f64 = 2.0;
 
-/// The nonlinear loop (docs/MODEL.md §10) integrated with classical RK4 on an internal grid fixed
-/// by the record (its sample step divided into equal steps ≤ `hydraulics.h_max` and within
-/// RK4's stability limit), never by the communication step: the state is kept at the last
-/// grid point and the state at the simulation's time is one partial step from it, so a run
-/// gives the same result however it is cut into steps. A change of the held inputs is the only
-/// thing that puts a grid point where the master stepped (there the inputs jump).
+/// The nonlinear loop (docs/MODEL.md §10) integrated with an exponential RK4 (Cox–Matthews
+/// ETDRK4) whose linear part is the diagonal of the chamber pressures' own rates, taken at the
+/// start of each step ([`ClosedLoop::pressure_decay`]): those rates are the loop's stiff part
+/// (up to ≈ 10⁵ 1/s where an open orifice's pressure drop is in its laminar band) and are
+/// integrated exactly, every other state by classical RK4 (to which the method reduces where
+/// the diagonal is 0). The internal grid is fixed by the record (its sample step divided into
+/// equal steps ≤ `hydraulics.h_max` and within RK4's stability limit for the explicit part),
+/// never by the communication step: the state is kept at the last grid point and the state at
+/// the simulation's time is one partial step from it, so a run gives the same result however
+/// it is cut into steps. A change of the held inputs is the only thing that puts a grid point
+/// where the master stepped (there the inputs jump).
 #[derive(Clone, Debug)]
-struct Rk4 {
+struct ExpRk4 {
     cl: ClosedLoop<Chambers>,
     states: Vec<State>,
     /// The linearisation at rest (eigenvalues, [`Simulation::system`]).
@@ -299,11 +304,65 @@ struct Rk4 {
     fault: Option<String>,
 }
 
-/// The chamber-pressure states, floored at 0 Pa after each step (docs/MODEL.md §10: a chamber
-/// pressure never falls below 0; the rates' floor alone lets one RK4 step overshoot it).
-const PRESSURES: [State; 4] = [State::Pl1, State::Pb1, State::Pl2, State::Pb2];
+/// The ETDRK4 coefficients of one chamber pressure with own rate `λ` (≤ 0) over a step `h`, from
+/// `φₖ(z) = Σⱼ zʲ/(j + k)!` at `z = λh` and `z/2`: `e^{z/2}`, `q = h/2·φ₁(z/2)` and the weights
+/// `h·(φ₁ − 3φ₂ + 4φ₃)`, `h·(2φ₂ − 4φ₃)` (each middle stage), `h·(4φ₃ − φ₂)` at `z`. For `λ = 0`
+/// they are classical RK4's 1, h/2, h/6, h/3, h/6.
+#[derive(Clone, Copy, Debug)]
+struct Weights {
+    e_half: f64,
+    q: f64,
+    b1: f64,
+    b23: f64,
+    b4: f64,
+}
 
-impl Rk4 {
+impl Weights {
+    #[inline]
+    fn new(h: f64, lambda: f64) -> Self {
+        // φ₁…φ₃ at w = z/2: by their series where the closed forms φₖ₊₁ = (φₖ − 1/k!)/w cancel
+        // (|w| < 1/4; 11 terms leave < 10⁻¹⁶), by those elsewhere.
+        let w = 0.5 * h * lambda;
+        let (e, p1, p2, p3) = if w.abs() < 0.25 {
+            // 1/(j + 3)! for j = 10 … 0.
+            const C: [f64; 11] = [
+                1.0 / 6_227_020_800.0,
+                1.0 / 479_001_600.0,
+                1.0 / 39_916_800.0,
+                1.0 / 3_628_800.0,
+                1.0 / 362_880.0,
+                1.0 / 40_320.0,
+                1.0 / 5_040.0,
+                1.0 / 720.0,
+                1.0 / 120.0,
+                1.0 / 24.0,
+                1.0 / 6.0,
+            ];
+            let p3 = C.iter().fold(0.0, |acc, c| acc * w + c);
+            let p2 = 0.5 + w * p3;
+            let p1 = 1.0 + w * p2;
+            (1.0 + w * p1, p1, p2, p3)
+        } else {
+            let em1 = w.exp_m1();
+            let p1 = em1 / w;
+            let p2 = (p1 - 1.0) / w;
+            (1.0 + em1, p1, p2, (p2 - 0.5) / w)
+        };
+        // At z = 2w: φₖ(2w) = 2⁻ᵏ·(e^w·φₖ(w) + Σⱼ₌₁ᵏ φⱼ(w)/(k − j)!), free of cancellation.
+        let phi1 = 0.5 * (e * p1 + p1);
+        let phi2 = 0.25 * (e * p2 + p1 + p2);
+        let phi3 = 0.125 * (e * p3 + 0.5 * p1 + p2 + p3);
+        Weights {
+            e_half: e,
+            q: 0.5 * h * p1,
+            b1: h * (phi1 - 3.0 * phi2 + 4.0 * phi3),
+            b23: h * (2.0 * phi2 - 4.0 * phi3),
+            b4: h * (4.0 * phi3 - phi2),
+        }
+    }
+}
+
+impl ExpRk4 {
     fn new(p: &Params, cl: ClosedLoop<Chambers>, dt: Option<f64>) -> Self {
         let rest = cl.rest();
         let sys = cl.linearise(&rest, &[0.0; NW]);
@@ -313,8 +372,18 @@ impl Rk4 {
             None => bound,
         };
         let states = cl.states();
-        let mut r =
-            Rk4 { states, sys, h, base: rest, t_base: 0.0, x: rest, y: [0.0; NY], packed: Vec::new(), fault: None, cl };
+        let mut r = ExpRk4 {
+            states,
+            sys,
+            h,
+            base: rest,
+            t_base: 0.0,
+            x: rest,
+            y: [0.0; NY],
+            packed: Vec::new(),
+            fault: None,
+            cl,
+        };
         r.pack();
         r
     }
@@ -325,19 +394,60 @@ impl Rk4 {
         self.packed.push(self.t_base);
     }
 
-    /// One classical RK4 step of length `h` from `x` at `t`, inputs `w(t)`.
+    /// One ETDRK4 step of length `h` from `x` at `t`, inputs `w(t)`: with `N(u) = f(u) − λ·(u − x)`
+    /// (`λ` the pressures' own rates at `x`, 0 elsewhere, where this is classical RK4),
+    /// `a = x + q·f(x)`, `b = x + q·N(a)`, `c = x + e_half·(a − x) + q·(2·N(b) − f(x))`,
+    /// `x⁺ = x + b1·f(x) + b23·(N(a) + N(b)) + b4·N(c)`.
     #[inline]
     fn step(&self, x: &[f64; NX], t: f64, h: f64, w: &impl Fn(f64) -> [f64; NW]) -> [f64; NX] {
-        let f = |w: &[f64; NW], x: &[f64; NX]| self.cl.eval(x, w).0;
-        let stage = |k: &[f64; NX], c: f64| -> [f64; NX] { std::array::from_fn(|i| x[i] + c * k[i]) };
+        let lambda = self.cl.pressure_decay(x);
+        let p = CHAMBER_PRESSURES.map(|s| s as usize);
+        let wt = lambda.map(|l| Weights::new(h, l));
+        let f = |w: &[f64; NW], u: &[f64; NX]| -> [f64; NX] {
+            let mut f = self.cl.eval(u, w).0;
+            for k in 0..4 {
+                f[p[k]] -= lambda[k] * (u[p[k]] - x[p[k]]);
+            }
+            f
+        };
         let (w0, w_mid, w1) = (w(t), w(t + 0.5 * h), w(t + h));
-        let k1 = f(&w0, x);
-        let k2 = f(&w_mid, &stage(&k1, 0.5 * h));
-        let k3 = f(&w_mid, &stage(&k2, 0.5 * h));
-        let k4 = f(&w1, &stage(&k3, h));
-        let mut next: [f64; NX] = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
-        for s in PRESSURES {
-            next[s as usize] = next[s as usize].max(0.0);
+        // Plain loops: `array::from_fn` is not inlined here and costs a tenth of the step.
+        let n1 = self.cl.eval(x, &w0).0;
+        let mut a = *x;
+        for i in 0..NX {
+            a[i] += 0.5 * h * n1[i];
+        }
+        for k in 0..4 {
+            a[p[k]] = x[p[k]] + wt[k].q * n1[p[k]];
+        }
+        let n2 = f(&w_mid, &a);
+        let mut b = *x;
+        for i in 0..NX {
+            b[i] += 0.5 * h * n2[i];
+        }
+        for k in 0..4 {
+            b[p[k]] = x[p[k]] + wt[k].q * n2[p[k]];
+        }
+        let n3 = f(&w_mid, &b);
+        let mut c = *x;
+        for i in 0..NX {
+            c[i] += h * n3[i];
+        }
+        for k in 0..4 {
+            let i = p[k];
+            c[i] = x[i] + wt[k].e_half * (a[i] - x[i]) + wt[k].q * (2.0 * n3[i] - n1[i]);
+        }
+        let n4 = f(&w1, &c);
+        let mut next = *x;
+        for i in 0..NX {
+            next[i] += h / 6.0 * (n1[i] + 2.0 * (n2[i] + n3[i]) + n4[i]);
+        }
+        // docs/MODEL.md §10: a chamber pressure never falls below 0; the rates' floor alone lets
+        // one step overshoot it.
+        for k in 0..4 {
+            let i = p[k];
+            let v = x[i] + wt[k].b1 * n1[i] + wt[k].b23 * (n2[i] + n3[i]) + wt[k].b4 * n4[i];
+            next[i] = v.max(0.0);
         }
         next
     }
@@ -383,14 +493,14 @@ impl Rk4 {
     }
 }
 
-/// How a simulation advances: the exact discretisation of the linear loop or RK4 on the
-/// nonlinear one. The linear engine stays inline (its `[x; w; 1]` buffer is read on every output
+/// How a simulation advances: the exact discretisation of the linear loop or the exponential
+/// RK4 on the nonlinear one. The linear engine stays inline (its `[x; w; 1]` buffer is read on every output
 /// and step: no pointer to follow on the hot path); a simulation is one per run.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum Engine {
     Exact(Exact),
-    Rk4(Box<Rk4>),
+    ExpRk4(Box<ExpRk4>),
 }
 
 /// A running closed loop.
@@ -414,7 +524,7 @@ impl Simulation {
         };
         let engine = match p.hydraulics {
             HydraulicsModel::Linear => Engine::Exact(Exact::new(ClosedLoop::new(p, design, stream))),
-            HydraulicsModel::Nonlinear => Engine::Rk4(Box::new(Rk4::new(
+            HydraulicsModel::Nonlinear => Engine::ExpRk4(Box::new(ExpRk4::new(
                 p,
                 ClosedLoop::nonlinear(p, design, stream),
                 record.as_ref().map(Samples::dt),
@@ -430,7 +540,7 @@ impl Simulation {
         let w = self.inputs_at(self.t);
         match &mut self.engine {
             Engine::Exact(e) => e.set_w(w),
-            Engine::Rk4(r) => r.y = r.cl.eval(&r.x, &w).1,
+            Engine::ExpRk4(r) => r.y = r.cl.eval(&r.x, &w).1,
         }
     }
 
@@ -445,7 +555,7 @@ impl Simulation {
     pub fn state(&self) -> &[f64] {
         match &self.engine {
             Engine::Exact(e) => &e.z[..e.n],
-            Engine::Rk4(r) => &r.packed,
+            Engine::ExpRk4(r) => &r.packed,
         }
     }
 
@@ -453,7 +563,7 @@ impl Simulation {
     pub fn non_finite_state(&self) -> Option<usize> {
         let x = match &self.engine {
             Engine::Exact(e) => &e.z[..e.n],
-            Engine::Rk4(r) => &r.x[..],
+            Engine::ExpRk4(r) => &r.x[..],
         };
         // One sum instead of a test per value: `v·0` is NaN exactly when `v` is not finite.
         if x.iter().fold(0.0, |s, v| s + v * 0.0) != 0.0 {
@@ -466,7 +576,7 @@ impl Simulation {
     pub fn fault(&self) -> Option<&str> {
         match &self.engine {
             Engine::Exact(_) => None,
-            Engine::Rk4(r) => r.fault.as_deref(),
+            Engine::ExpRk4(r) => r.fault.as_deref(),
         }
     }
 
@@ -483,7 +593,7 @@ impl Simulation {
                 }
                 e.z[..e.n].copy_from_slice(state);
             }
-            Engine::Rk4(r) => {
+            Engine::ExpRk4(r) => {
                 let n = r.states.len();
                 let Some((&t_base, x)) = state.split_last().filter(|(_, x)| x.len() == n) else { return false };
                 if !(t_base <= t && t - t_base <= r.h * (1.0 + BOUNDARY_SNAP)) {
@@ -512,7 +622,7 @@ impl Simulation {
         if new.iter().all(|&(i, v)| self.held[i].to_bits() == v.to_bits()) {
             return;
         }
-        if let Engine::Rk4(r) = &mut self.engine {
+        if let Engine::ExpRk4(r) = &mut self.engine {
             // The inputs jump here: the state now is where the next steps start.
             r.base = r.x;
             r.t_base = self.t;
@@ -542,7 +652,7 @@ impl Simulation {
     pub fn system(&self) -> &LinearSystem {
         match &self.engine {
             Engine::Exact(e) => &e.sys,
-            Engine::Rk4(r) => &r.sys,
+            Engine::ExpRk4(r) => &r.sys,
         }
     }
 
@@ -562,7 +672,7 @@ impl Simulation {
     pub fn internal_step(&self) -> Option<f64> {
         match &self.engine {
             Engine::Exact(_) => None,
-            Engine::Rk4(r) => Some(r.h),
+            Engine::ExpRk4(r) => Some(r.h),
         }
     }
 
@@ -581,17 +691,31 @@ impl Simulation {
             let w1 = self.inputs_at(end);
             match &mut self.engine {
                 Engine::Exact(e) => e.segment(self.t, end, last.then_some(h), w1),
-                Engine::Rk4(r) => {
+                Engine::ExpRk4(r) => {
                     let (record, held) = (&self.record, self.held);
-                    let (origin, boundary) = match record {
+                    match record {
                         Some(rec) => {
                             let dt = rec.dt();
                             let k = floor(r.t_base / dt + BOUNDARY_SNAP);
-                            (k * dt, Some((k + 1.0) * dt))
+                            let (origin, boundary) = (k * dt, (k + 1.0) * dt);
+                            // Between two samples the inputs are affine in time: interpolated
+                            // from the interval's ends, not looked up in the record per stage.
+                            let (w0, w1) = (inputs_at(record, held, origin), inputs_at(record, held, boundary));
+                            let mut slope = [0.0; NW];
+                            for i in 0..NW {
+                                slope[i] = (w1[i] - w0[i]) / dt;
+                            }
+                            let w = |t: f64| -> [f64; NW] {
+                                let mut w = w0;
+                                for i in 0..NW {
+                                    w[i] += (t - origin) * slope[i];
+                                }
+                                w
+                            };
+                            r.integrate(end, origin, Some(boundary), &w);
                         }
-                        None => (0.0, None),
-                    };
-                    r.integrate(end, origin, boundary, &|t| inputs_at(record, held, t));
+                        None => r.integrate(end, 0.0, None, &|_| held),
+                    }
                 }
             }
             self.t = end;
@@ -631,7 +755,7 @@ impl Simulation {
     pub fn output(&self, o: Output) -> f64 {
         match &self.engine {
             Engine::Exact(e) => e.outputs.eval(o as usize, &e.z),
-            Engine::Rk4(r) => r.y[o as usize],
+            Engine::ExpRk4(r) => r.y[o as usize],
         }
     }
 
@@ -639,7 +763,7 @@ impl Simulation {
     pub fn outputs(&self) -> [f64; NY] {
         match &self.engine {
             Engine::Exact(e) => e.outputs.all(&e.z),
-            Engine::Rk4(r) => r.y,
+            Engine::ExpRk4(r) => r.y,
         }
     }
 
@@ -658,7 +782,7 @@ impl Simulation {
                     })
                     .collect()
             }
-            Engine::Rk4(_) => Vec::new(),
+            Engine::ExpRk4(_) => Vec::new(),
         };
         Selection { terms, outputs }
     }
@@ -677,7 +801,7 @@ impl Simulation {
                 }
                 y
             }
-            Engine::Rk4(r) => s.outputs.map(|o| r.y[o as usize]),
+            Engine::ExpRk4(r) => s.outputs.map(|o| r.y[o as usize]),
         }
     }
 }
@@ -746,7 +870,7 @@ mod tests {
     fn exact(sim: &Simulation) -> &Exact {
         match &sim.engine {
             Engine::Exact(e) => e,
-            Engine::Rk4(_) => panic!("the linear model"),
+            Engine::ExpRk4(_) => panic!("the linear model"),
         }
     }
 
