@@ -80,8 +80,10 @@ impl Chambers {
     /// Signed square root with a linear laminar band: `g(Δp)` of docs/MODEL.md §10.
     #[inline]
     fn g(&self, dp: f64) -> f64 {
-        if dp.abs() >= self.p_lam {
-            dp.signum() * dp.abs().sqrt()
+        if dp >= self.p_lam {
+            dp.sqrt()
+        } else if dp <= -self.p_lam {
+            -(-dp).sqrt()
         } else {
             dp / self.sqrt_p_lam
         }
@@ -123,11 +125,11 @@ impl Chambers {
     #[inline(always)]
     pub fn pressure_rates(&self, xv: f64, pa: f64, pb: f64, y: f64, y_rate: f64) -> (f64, f64, f64, f64) {
         let (qa, qb) = self.flows(xv, pa, pb);
-        let (va, vb) = self.volumes(y);
+        let (sa, sb) = self.oil_stiffness(y);
         let leak = self.kce * (pa - pb);
         let displaced = self.area * y_rate;
-        let mut dpa = self.beta_e / va * (qa - displaced - leak);
-        let mut dpb = self.beta_e / vb * (-qb + displaced + leak);
+        let mut dpa = sa * (qa - displaced - leak);
+        let mut dpb = sb * (-qb + displaced + leak);
         if pa <= 0.0 {
             dpa = dpa.max(0.0);
         }
@@ -147,15 +149,25 @@ impl Chambers {
         let k = self.k_orifice * x.abs();
         // The pressure drops across the orifices chamber a and b are connected through.
         let (da, db) = if x >= 0.0 { (self.ps - pa, pb - self.pr) } else { (pa - self.pr, self.ps - pb) };
+        let (sa, sb) = self.oil_stiffness(y);
+        (-sa * (k * self.slope(da) + self.kce), -sb * (k * self.slope(db) + self.kce))
+    }
+
+    /// `(βe/Va, βe/Vb)` (Pa/m³) at piston position `y`, with one division (the rates' slowest
+    /// operation, on their critical path).
+    #[inline(always)]
+    fn oil_stiffness(&self, y: f64) -> (f64, f64) {
         let (va, vb) = self.volumes(y);
-        (-self.beta_e / va * (k * self.slope(da) + self.kce), -self.beta_e / vb * (k * self.slope(db) + self.kce))
+        let r = self.beta_e / (va * vb);
+        (r * vb, r * va)
     }
 
     /// `g'(Δp)`: `1/(2·sqrt|Δp|)`, `1/sqrt(p_lam)` in the laminar band.
     #[inline]
     fn slope(&self, dp: f64) -> f64 {
-        if dp.abs() >= self.p_lam {
-            0.5 / dp.abs().sqrt()
+        let d = dp.abs();
+        if d >= self.p_lam {
+            0.5 / d.sqrt()
         } else {
             1.0 / self.sqrt_p_lam
         }

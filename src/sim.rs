@@ -304,61 +304,86 @@ struct ExpRk4 {
     fault: Option<String>,
 }
 
-/// The ETDRK4 coefficients of one chamber pressure with own rate `λ` (≤ 0) over a step `h`, from
-/// `φₖ(z) = Σⱼ zʲ/(j + k)!` at `z = λh` and `z/2`: `e^{z/2}`, `q = h/2·φ₁(z/2)` and the weights
-/// `h·(φ₁ − 3φ₂ + 4φ₃)`, `h·(2φ₂ − 4φ₃)` (each middle stage), `h·(4φ₃ − φ₂)` at `z`. For `λ = 0`
-/// they are classical RK4's 1, h/2, h/6, h/3, h/6.
+/// The ETDRK4 coefficients of the chamber pressures with own rates `λ` (≤ 0) over a step `h`,
+/// from `φₖ(z) = Σⱼ zʲ/(j + k)!` at `z = λh` and `z/2`: `e^{z/2}`, `q = h/2·φ₁(z/2)` and the
+/// weights `h·(φ₁ − 3φ₂ + 4φ₃)`, `h·(2φ₂ − 4φ₃)` (each middle stage), `h·(4φ₃ − φ₂)` at `z`.
+/// For `λ = 0` they are classical RK4's 1, h/2, h/6, h/3, h/6.
 #[derive(Clone, Copy, Debug)]
 struct Weights {
-    e_half: f64,
-    q: f64,
-    b1: f64,
-    b23: f64,
-    b4: f64,
+    e_half: [f64; 4],
+    q: [f64; 4],
+    b1: [f64; 4],
+    b23: [f64; 4],
+    b4: [f64; 4],
 }
+
+/// Below this `|z/2|` the φ functions are summed as series (9 terms leave < 10⁻¹⁶), above by
+/// their closed forms `φₖ₊₁ = (φₖ − 1/k!)/w`, which cancel for small `w`.
+const PHI_SERIES: f64 = 0.125;
+
+/// `1/(j + 3)!` for `j = 8 … 0`: the series of `φ₃` in Horner order.
+const PHI3_SERIES: [f64; 9] = [
+    1.0 / 39_916_800.0,
+    1.0 / 3_628_800.0,
+    1.0 / 362_880.0,
+    1.0 / 40_320.0,
+    1.0 / 5_040.0,
+    1.0 / 720.0,
+    1.0 / 120.0,
+    1.0 / 24.0,
+    1.0 / 6.0,
+];
 
 impl Weights {
     #[inline]
-    fn new(h: f64, lambda: f64) -> Self {
-        // φ₁…φ₃ at w = z/2: by their series where the closed forms φₖ₊₁ = (φₖ − 1/k!)/w cancel
-        // (|w| < 1/4; 11 terms leave < 10⁻¹⁶), by those elsewhere.
-        let w = 0.5 * h * lambda;
-        let (e, p1, p2, p3) = if w.abs() < 0.25 {
-            // 1/(j + 3)! for j = 10 … 0.
-            const C: [f64; 11] = [
-                1.0 / 6_227_020_800.0,
-                1.0 / 479_001_600.0,
-                1.0 / 39_916_800.0,
-                1.0 / 3_628_800.0,
-                1.0 / 362_880.0,
-                1.0 / 40_320.0,
-                1.0 / 5_040.0,
-                1.0 / 720.0,
-                1.0 / 120.0,
-                1.0 / 24.0,
-                1.0 / 6.0,
-            ];
-            let p3 = C.iter().fold(0.0, |acc, c| acc * w + c);
-            let p2 = 0.5 + w * p3;
-            let p1 = 1.0 + w * p2;
-            (1.0 + w * p1, p1, p2, p3)
+    fn new(h: f64, lambda: &[f64; 4]) -> Self {
+        let w = lambda.map(|l| 0.5 * h * l);
+        let (mut e, mut p1, mut p2, mut p3) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        if w.iter().all(|w| w.abs() < PHI_SERIES) {
+            // The usual case (slow pressures): four independent series, side by side.
+            p3 = [PHI3_SERIES[0]; 4];
+            for c in &PHI3_SERIES[1..] {
+                for k in 0..4 {
+                    p3[k] = p3[k] * w[k] + c;
+                }
+            }
+            for k in 0..4 {
+                p2[k] = 0.5 + w[k] * p3[k];
+                p1[k] = 1.0 + w[k] * p2[k];
+                e[k] = 1.0 + w[k] * p1[k];
+            }
         } else {
-            let em1 = w.exp_m1();
-            let p1 = em1 / w;
-            let p2 = (p1 - 1.0) / w;
-            (1.0 + em1, p1, p2, (p2 - 0.5) / w)
-        };
-        // At z = 2w: φₖ(2w) = 2⁻ᵏ·(e^w·φₖ(w) + Σⱼ₌₁ᵏ φⱼ(w)/(k − j)!), free of cancellation.
-        let phi1 = 0.5 * (e * p1 + p1);
-        let phi2 = 0.25 * (e * p2 + p1 + p2);
-        let phi3 = 0.125 * (e * p3 + 0.5 * p1 + p2 + p3);
-        Weights {
-            e_half: e,
-            q: 0.5 * h * p1,
-            b1: h * (phi1 - 3.0 * phi2 + 4.0 * phi3),
-            b23: h * (2.0 * phi2 - 4.0 * phi3),
-            b4: h * (4.0 * phi3 - phi2),
+            for k in 0..4 {
+                (e[k], p1[k], p2[k], p3[k]) = phi(w[k]);
+            }
         }
+        let mut out = Weights { e_half: e, q: [0.0; 4], b1: [0.0; 4], b23: [0.0; 4], b4: [0.0; 4] };
+        for k in 0..4 {
+            // At z = 2w: φₖ(2w) = 2⁻ᵏ·(e^w·φₖ(w) + Σⱼ₌₁ᵏ φⱼ(w)/(k − j)!), free of cancellation.
+            let phi1 = 0.5 * (e[k] * p1[k] + p1[k]);
+            let phi2 = 0.25 * (e[k] * p2[k] + p1[k] + p2[k]);
+            let phi3 = 0.125 * (e[k] * p3[k] + 0.5 * p1[k] + p2[k] + p3[k]);
+            out.q[k] = 0.5 * h * p1[k];
+            out.b1[k] = h * (phi1 - 3.0 * phi2 + 4.0 * phi3);
+            out.b23[k] = h * (2.0 * phi2 - 4.0 * phi3);
+            out.b4[k] = h * (4.0 * phi3 - phi2);
+        }
+        out
+    }
+}
+
+/// `(e^w, φ₁(w), φ₂(w), φ₃(w))`: the series below [`PHI_SERIES`], the closed forms above.
+fn phi(w: f64) -> (f64, f64, f64, f64) {
+    if w.abs() < PHI_SERIES {
+        let p3 = PHI3_SERIES.iter().fold(0.0, |acc, c| acc * w + c);
+        let p2 = 0.5 + w * p3;
+        let p1 = 1.0 + w * p2;
+        (1.0 + w * p1, p1, p2, p3)
+    } else {
+        let em1 = w.exp_m1();
+        let p1 = em1 / w;
+        let p2 = (p1 - 1.0) / w;
+        (1.0 + em1, p1, p2, (p2 - 0.5) / w)
     }
 }
 
@@ -402,14 +427,23 @@ impl ExpRk4 {
     fn step(&self, x: &[f64; NX], t: f64, h: f64, w: &impl Fn(f64) -> [f64; NW]) -> [f64; NX] {
         let lambda = self.cl.pressure_decay(x);
         let p = CHAMBER_PRESSURES.map(|s| s as usize);
-        let wt = lambda.map(|l| Weights::new(h, l));
-        let f = |w: &[f64; NW], u: &[f64; NX]| -> [f64; NX] {
-            let mut f = self.cl.eval(u, w).0;
-            for k in 0..4 {
-                f[p[k]] -= lambda[k] * (u[p[k]] - x[p[k]]);
+        let wt = Weights::new(h, &lambda);
+        #[inline(always)]
+        fn residual(
+            cl: &ClosedLoop<Chambers>,
+            lambda: &[f64; 4],
+            x: &[f64; NX],
+            w: &[f64; NW],
+            u: &[f64; NX],
+        ) -> [f64; NX] {
+            let mut f = cl.eval(u, w).0;
+            for (k, s) in CHAMBER_PRESSURES.into_iter().enumerate() {
+                let i = s as usize;
+                f[i] -= lambda[k] * (u[i] - x[i]);
             }
             f
-        };
+        }
+        let f = |w: &[f64; NW], u: &[f64; NX]| residual(&self.cl, &lambda, x, w, u);
         let (w0, w_mid, w1) = (w(t), w(t + 0.5 * h), w(t + h));
         // Plain loops: `array::from_fn` is not inlined here and costs a tenth of the step.
         let n1 = self.cl.eval(x, &w0).0;
@@ -418,7 +452,7 @@ impl ExpRk4 {
             a[i] += 0.5 * h * n1[i];
         }
         for k in 0..4 {
-            a[p[k]] = x[p[k]] + wt[k].q * n1[p[k]];
+            a[p[k]] = x[p[k]] + wt.q[k] * n1[p[k]];
         }
         let n2 = f(&w_mid, &a);
         let mut b = *x;
@@ -426,7 +460,7 @@ impl ExpRk4 {
             b[i] += 0.5 * h * n2[i];
         }
         for k in 0..4 {
-            b[p[k]] = x[p[k]] + wt[k].q * n2[p[k]];
+            b[p[k]] = x[p[k]] + wt.q[k] * n2[p[k]];
         }
         let n3 = f(&w_mid, &b);
         let mut c = *x;
@@ -435,7 +469,7 @@ impl ExpRk4 {
         }
         for k in 0..4 {
             let i = p[k];
-            c[i] = x[i] + wt[k].e_half * (a[i] - x[i]) + wt[k].q * (2.0 * n3[i] - n1[i]);
+            c[i] = x[i] + wt.e_half[k] * (a[i] - x[i]) + wt.q[k] * (2.0 * n3[i] - n1[i]);
         }
         let n4 = f(&w1, &c);
         let mut next = *x;
@@ -446,7 +480,7 @@ impl ExpRk4 {
         // one step overshoot it.
         for k in 0..4 {
             let i = p[k];
-            let v = x[i] + wt[k].b1 * n1[i] + wt[k].b23 * (n2[i] + n3[i]) + wt[k].b4 * n4[i];
+            let v = x[i] + wt.b1[k] * n1[i] + wt.b23[k] * (n2[i] + n3[i]) + wt.b4[k] * n4[i];
             next[i] = v.max(0.0);
         }
         next
