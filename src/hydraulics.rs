@@ -291,6 +291,28 @@ mod tests {
         assert!((v - free).abs() < 0.01 * free, "v = {v}, (F − Fc)/m·t = {free}");
     }
 
+    /// The pressures' own rates are the derivatives of their rates (central differences), on
+    /// both sides of the valve, in and out of the laminar band, at several piston positions.
+    #[test]
+    fn pressure_decay_is_the_diagonal_of_the_rates_jacobian() {
+        let c = upper();
+        let (ps, pr) = c.supply();
+        for xv in [-1.5, -0.3, 0.2, 1.0] {
+            for (pa, pb) in [(0.5 * ps, 0.4 * ps), (ps - 0.3 * c.p_lam, pr + 0.2 * c.p_lam), (0.9 * ps, 0.05 * ps)] {
+                for y in [-0.8 * c.stroke, 0.0, 0.5 * c.stroke] {
+                    let (la, lb) = c.pressure_decay(xv, pa, pb, y);
+                    let d = 1e-3 * c.p_lam;
+                    let ra = |p: f64| c.pressure_rates(xv, p, pb, y, 0.0).0;
+                    let rb = |p: f64| c.pressure_rates(xv, pa, p, y, 0.0).1;
+                    let (fa, fb) = ((ra(pa + d) - ra(pa - d)) / (2.0 * d), (rb(pb + d) - rb(pb - d)) / (2.0 * d));
+                    assert!(la <= 0.0 && lb <= 0.0);
+                    assert!((la - fa).abs() < 1e-6 * fa.abs(), "xv {xv} pa {pa} y {y}: {la} vs {fa}");
+                    assert!((lb - fb).abs() < 1e-6 * fb.abs(), "xv {xv} pb {pb} y {y}: {lb} vs {fb}");
+                }
+            }
+        }
+    }
+
     /// Cushions push back beyond the stroke only; chamber volumes ≤ 0 are named.
     #[test]
     fn cushions_and_empty_chambers() {

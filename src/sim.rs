@@ -380,10 +380,9 @@ fn phi(w: f64) -> (f64, f64, f64, f64) {
         let p1 = 1.0 + w * p2;
         (1.0 + w * p1, p1, p2, p3)
     } else {
-        let em1 = w.exp_m1();
-        let p1 = em1 / w;
+        let p1 = w.exp_m1() / w;
         let p2 = (p1 - 1.0) / w;
-        (1.0 + em1, p1, p2, (p2 - 0.5) / w)
+        (w.exp(), p1, p2, (p2 - 0.5) / w)
     }
 }
 
@@ -896,6 +895,76 @@ pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The ETDRK4 weights: classical RK4's where the rate is 0, the φ functions' closed forms
+    /// elsewhere (to round-off on both sides of the series' range), and the exact solution of
+    /// `P' = λ·(P − P*)` in one step however stiff (`λh` to −10⁴).
+    #[test]
+    fn exponential_weights() {
+        let h = 1e-4;
+        let w = Weights::new(h, &[0.0; 4]);
+        assert_eq!((w.e_half[0], w.q[0]), (1.0, 0.5 * h));
+        for (got, want) in [(w.b1[0], h / 6.0), (w.b23[0], h / 3.0), (w.b4[0], h / 6.0)] {
+            assert!((got - want).abs() < 1e-15 * want, "{got} {want}");
+        }
+        for z in [-1e-6, -0.01, -0.249, -0.251, -1.0, -7.0, -100.0, -1e4] {
+            let w = Weights::new(h, &[z / h, 0.0, 0.0, 0.0]);
+            // Closed forms in f64 lose ≈ ε/|z|³ in φ₃: compared only where they are good to 10⁻¹².
+            if z <= -0.01 {
+                let phi1 = z.exp_m1() / z;
+                let phi2 = (phi1 - 1.0) / z;
+                let phi3 = (phi2 - 0.5) / z;
+                // Relative to the size of the terms that cancel in each weight.
+                let tol = 1e-12f64.max(1e-15 / z.abs().powi(3)) * h * (phi1 + 3.0 * phi2 + 4.0 * phi3);
+                let close = |a: f64, b: f64| (a - b).abs() <= tol;
+                let e = (0.5 * z).exp();
+                assert!((w.e_half[0] - e).abs() <= 1e-12 * e, "z {z}: e_half");
+                assert!(close(w.b1[0], h * (phi1 - 3.0 * phi2 + 4.0 * phi3)), "z {z}: b1");
+                assert!(close(w.b23[0], h * (2.0 * phi2 - 4.0 * phi3)), "z {z}: b23");
+                assert!(close(w.b4[0], h * (4.0 * phi3 - phi2)), "z {z}: b4");
+            }
+            // u' = λ(u − u*) with the weights of one step: f = λ(u − u*), N = −λu* + λ·x = f(x)
+            // at every stage, so u⁺ = x + (b1 + 2·b23 + b4)·f(x) must equal u* + e^z·(x − u*).
+            let (x, target) = (1.0, 3.0);
+            let f = z / h * (x - target);
+            let next = x + (w.b1[0] + 2.0 * w.b23[0] + w.b4[0]) * f;
+            let exact = target + z.exp() * (x - target);
+            assert!((next - exact).abs() < 1e-13, "z {z}: {next} vs {exact}");
+        }
+    }
+
+    /// A chamber in the laminar band of a fully open valve near the stroke end, the stiffest
+    /// state the loop has (`λ ≈ −8.2·10⁴ 1/s`, `λh ≈ −8.2` at `h = 10⁻⁴ s`, where one classical
+    /// RK4 step amplifies an error 150-fold): ten exponential steps of `h_max` follow a 100 times
+    /// finer integration as the chamber leaves the band (the piston accelerates).
+    #[test]
+    fn the_stiff_chamber_mode_is_stable_at_h_max() {
+        let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
+        let d = crate::design::design(&p).unwrap();
+        let cl = ClosedLoop::nonlinear(&p, &d, None);
+        let r = ExpRk4::new(&p, cl, Some(0.002));
+        assert_eq!(r.h, p.h_max, "the chamber pressures no longer bound the step");
+        let (lower, _) = r.cl.actuators();
+        let (ps, _) = lower.supply();
+        let mut x = r.cl.rest();
+        x[State::Xv1 as usize] = 1.0;
+        x[State::U1 as usize] = -0.99 * lower.stroke;
+        x[State::U2 as usize] = x[State::U1 as usize];
+        x[State::Pl1 as usize] = ps - 0.5e-4 * ps;
+        let lambda = r.cl.pressure_decay(&x)[0];
+        assert!(lambda * r.h < -8.0, "λh = {}", lambda * r.h);
+        let w = |_: f64| [0.0; NW];
+        let (mut coarse, mut fine) = (x, x);
+        for k in 0..10 {
+            coarse = r.step(&coarse, k as f64 * r.h, r.h, &w);
+            for j in 0..100 {
+                let h = r.h / 100.0;
+                fine = r.step(&fine, k as f64 * r.h + j as f64 * h, h, &w);
+            }
+            let (pc, pf) = (coarse[State::Pl1 as usize], fine[State::Pl1 as usize]);
+            assert!((pc - pf).abs() < 1e-5 * ps, "step {k}: Pa {pc} Pa, finer {pf} Pa");
+        }
+    }
 
     /// Summing `t += h` drifts off the sample grid by more than `BOUNDARY_SNAP·dt` after ~3·10⁵
     /// samples; steps that end at a sample time must end exactly on it, or every later step cuts
