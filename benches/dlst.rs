@@ -95,7 +95,12 @@ fn file_of(path: &Option<PathBuf>) -> String {
 /// A whole run through the C API: instantiate, initialise, `n` steps of `H` reading [`READ`]
 /// after each, free. Returns the last outputs.
 fn fmu_run(file: &str, n: usize) -> [f64; READ.len()] {
-    let mut fmu = Fmu::new(file);
+    fmu_run_with(file, n, &[])
+}
+
+/// [`fmu_run`] with Integer parameters set before the initialisation (`hydraulics = 2`).
+fn fmu_run_with(file: &str, n: usize, integers: &[(&str, i32)]) -> [f64; READ.len()] {
+    let mut fmu = Fmu::with(file, integers);
     let mut y = [0.0; READ.len()];
     for _ in 0..n {
         fmu.step();
@@ -103,6 +108,9 @@ fn fmu_run(file: &str, n: usize) -> [f64; READ.len()] {
     }
     y
 }
+
+/// The FMU parameters of the nonlinear model's runs.
+const NONLINEAR: &[(&str, i32)] = &[("hydraulics", 2)];
 
 /// The same run through the Rust API: a prepared simulation stepped by `H`, reading the same
 /// outputs.
@@ -167,12 +175,14 @@ fn taft_case(c: &mut Criterion) {
     g.bench_function("simulation_1ms", |b| b.iter(|| sim_run(&p, black_box(&r), n)));
     // C API: instantiate, read the record file, design, initialise, 1 ms DoSteps + GetReal(4), free.
     g.bench_function("fmu_c_api_1ms", |b| b.iter(|| fmu_run(black_box(&file), n)));
-    // The nonlinear servo-hydraulics (docs/MODEL.md §10, RK4 on the record's grid): the same runs.
+    // The nonlinear servo-hydraulics (docs/MODEL.md §10, exponential RK4 on the record's grid):
+    // the same runs.
     let nonlinear = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
     g.bench_function("run_case_nonlinear", |b| {
         b.iter(|| run_case(&nonlinear, &SignalParams::default(), black_box(&record)).unwrap())
     });
     g.bench_function("simulation_1ms_nonlinear", |b| b.iter(|| sim_run(&nonlinear, black_box(&r), n)));
+    g.bench_function("fmu_c_api_1ms_nonlinear", |b| b.iter(|| fmu_run_with(black_box(&file), n, NONLINEAR)));
     g.finish();
 }
 
@@ -583,6 +593,9 @@ fn profile(what: &str) {
 /// `time <id> <median ns>`. For `scripts/bench.py`, which alternates this
 /// with scipy's run so that both are timed within a second of each other: this 2-core VM's
 /// speed drifts by up to 2× over minutes, more than the ratios it measures.
+///
+/// `DLST_BENCH_TIME=nonlinear:<runs>`: the same for the nonlinear model, `taft/run_case_nonlinear`
+/// (the whole case through the Rust API) and `taft/fmu_c_api_1ms_nonlinear`.
 fn time_runs(runs: usize) {
     let (record, path) = taft();
     let r = reference(&record);
@@ -653,9 +666,43 @@ fn filter() -> Option<String> {
     None
 }
 
+/// `DLST_BENCH_TIME=nonlinear:<runs>` (see [`time_runs`]).
+fn time_runs_nonlinear(runs: usize) {
+    let (record, path) = taft();
+    let file = file_of(&path);
+    let n = steps(reference(&record).duration());
+    let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
+    let mut ns: [Vec<f64>; 2] = Default::default();
+    let timed = |f: &mut dyn FnMut()| {
+        let t = Instant::now();
+        f();
+        t.elapsed().as_nanos() as f64
+    };
+    for i in 0..=runs {
+        let t = [
+            timed(&mut || {
+                black_box(fmu_run_with(&file, n, NONLINEAR));
+            }),
+            timed(&mut || {
+                black_box(run_case(&p, &SignalParams::default(), &record).unwrap());
+            }),
+        ];
+        if i > 0 {
+            ns.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
+        }
+    }
+    for (id, mut v) in ["taft/fmu_c_api_1ms_nonlinear", "taft/run_case_nonlinear"].into_iter().zip(ns) {
+        v.sort_by(f64::total_cmp);
+        println!("time {id} {}", v[v.len() / 2]);
+    }
+}
+
 fn main() {
-    if let Some(runs) = std::env::var("DLST_BENCH_TIME").ok().and_then(|v| v.parse().ok()) {
-        time_runs(runs);
+    if let Ok(what) = std::env::var("DLST_BENCH_TIME") {
+        match what.strip_prefix("nonlinear:") {
+            Some(runs) => time_runs_nonlinear(runs.parse().expect("DLST_BENCH_TIME=nonlinear:<runs>")),
+            None => time_runs(what.parse().expect("DLST_BENCH_TIME=<runs>")),
+        }
         return;
     }
     if let Ok(what) = std::env::var("DLST_BENCH_PROFILE") {

@@ -1,6 +1,6 @@
 """DLST.fmu under an fmpy loop against scipy on the same equations, with ratios measured side by side.
 
-    .venv/bin/python scripts/bench.py [--fmu PATH] [--repeat N] [--no-rust]
+    .venv/bin/python scripts/bench.py [--fmu PATH] [--repeat N] [--no-rust] [--nonlinear-only]
 
 What it does (docs/PERFORMANCE.md has the figures):
 
@@ -20,6 +20,11 @@ What it does (docs/PERFORMANCE.md has the figures):
    that alternate the Rust runs and lsim within a second (``DLST_BENCH_TIME``), the figures the
    targets are judged by: on a shared VM the speed drifts by up to 2x between the criterion runs
    and the scipy timings minutes later.
+
+5. The nonlinear model (``hydraulics = 2``, docs/MODEL.md §10): scipy's LSODA (rtol 1e-8) on the
+   independent rewrite of its equations in ``scripts/hydraulics_ref.py``, checked against the FMU,
+   timed in rounds alternating with the whole Taft run through the C API and through the Rust API
+   (``DLST_BENCH_TIME=nonlinear:<runs>``). ``--nonlinear-only`` runs this part alone.
 
 numpy/scipy run single-threaded (``OPENBLAS_NUM_THREADS=1``, like the FMU; on 2 cores threaded
 BLAS only slows the small products of lsim down).
@@ -310,6 +315,47 @@ def interleaved(lsim_run, rounds, runs=15):
     return out
 
 
+def nonlinear(fmu_path, taft, rounds, runs=5):
+    """The nonlinear Taft run: scipy's LSODA (rtol 1e-8) on ``hydraulics_ref.Loop``, checked
+    against the FMU, then ``rounds`` rounds of the Rust runs (median of ``runs``) each followed by
+    one LSODA run. Prints the agreement, the times and the per-round ratios."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import hydraulics_ref as ref
+
+    p, rows, dt, _ = ref.run_fmu(fmu_path, {"hydraulics": 2, "signal.file": str(taft)}, None)
+    loop = ref.Loop(p, rows[:, 0], rows[:, 1], dt)
+    t = np.arange(len(rows)) * dt
+
+    def lsoda():
+        return integrate.solve_ivp(loop.rhs, (0.0, t[-1]), loop.rest(), method="LSODA", t_eval=t, rtol=1e-8,
+                                   atol=1e-12, max_step=dt)
+
+    sol = lsoda()
+    if not sol.success:
+        sys.exit(f"LSODA failed on the nonlinear model: {sol.message}")
+    y = np.array([loop.outputs(tk, sol.y[:, k]) for k, tk in enumerate(t)])
+    errs = {o: rel_l2(rows[:, 2 + j], y[:, j]) for j, o in enumerate(ref.OUTPUTS) if np.any(y[:, j])}
+    print("
+== nonlinear model (hydraulics = 2), Taft ==")
+    print("FMU vs LSODA (rtol 1e-8, relative L2): " + ", ".join(f"{o} {e:.1e}" for o, e in errs.items()))
+    env = {**os.environ, "DLST_BENCH_TIME": f"nonlinear:{runs}"}
+    out = []
+    for _ in range(rounds):
+        r = subprocess.run(["cargo", "bench", "-q", "--bench", "dlst"], cwd=REPO, env=env, capture_output=True,
+                           text=True, check=True)
+        tr = {k: float(v) for k, v in re.findall(r"^time (\S+) (\S+)$", r.stdout, re.M)}
+        t_lsoda = median_time(lsoda, 1)
+        out.append((tr["taft/fmu_c_api_1ms_nonlinear"], tr["taft/run_case_nonlinear"], t_lsoda, " ".join(uptime())))
+    print(f"{rounds} rounds (load average after each: {'; '.join(o[3] for o in out)}), median [min, max]:")
+    for label, i in (("FMU C API, whole run, 1 ms steps", 0), ("Rust API run_case (whole case)", 1)):
+        v = [o[i] for o in out]
+        print(f"  {label:<36} {ms(float(np.median(v)))}  [{ms(min(v)).strip()}, {ms(max(v)).strip()}]")
+    print(f"  {'scipy LSODA rtol 1e-8':<36} {ms(float(np.median([o[2] for o in out])))}")
+    for label, i in (("LSODA / FMU C API", 0), ("LSODA / Rust API run_case", 1)):
+        v = [o[2] / o[i] for o in out]
+        print(f"  {label:<36} {np.median(v):8.0f}x  [{min(v):.0f}, {max(v):.0f}]")
+
+
 def median_time(f, repeat):
     ts = []
     for _ in range(repeat):
@@ -339,6 +385,8 @@ def main():
     ap.add_argument("--fmu", help="DLST.fmu to benchmark (default: build it with the packager)")
     ap.add_argument("--repeat", type=int, default=7, help="runs per timing (median)")
     ap.add_argument("--no-rust", action="store_true", help="skip the criterion benchmarks")
+    ap.add_argument("--nonlinear-only", action="store_true", help="only the nonlinear model against LSODA")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the nonlinear comparison")
     args = ap.parse_args()
 
     motions = Path(os.environ.get("DLST_MOTIONS", REPO.parent / "shared" / "ground_motions"))
@@ -347,6 +395,10 @@ def main():
         sys.exit(f"{taft} not found (set DLST_MOTIONS): the comparison needs the Taft record")
     print(f"load average at start: {' '.join(uptime())}; python {platform.python_version()}, numpy {np.__version__}, "
           f"scipy {scipy.__version__}, fmpy {fmpy.__version__}")
+
+    if args.nonlinear_only:
+        nonlinear(Path(args.fmu) if args.fmu else build_fmu(), taft, args.rounds)
+        return
 
     rust = {}
     rust_ids = ["taft/run_case", "taft/simulation", "taft/simulation_1ms", "taft/fmu_c_api_1ms",
@@ -506,6 +558,8 @@ def main():
             print(f"  {label:<42} {np.median(v):8.1f}  [{min(v):.1f}, {max(v):.1f}]")
     if "step/fmi2DoStep_1ms" in rust and "step/advance_1ms" in rust:
         print(f"  DoStep overhead beyond advance(1 ms)       {rust['step/fmi2DoStep_1ms'] - rust['step/advance_1ms']:8.1f} ns")
+    if not args.no_rust:
+        nonlinear(fmu_path, taft, args.rounds)
 
 
 if __name__ == "__main__":

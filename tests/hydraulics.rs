@@ -193,14 +193,15 @@ fn the_communication_step_does_not_change_the_nonlinear_result() {
     }
 }
 
-/// Halving `hydraulics.h_max` changes the outputs by less than 1e-6 (relative L2).
+/// Halving `hydraulics.h_max` from its default (the internal step itself: the stiff chamber
+/// rates are integrated exponentially) changes the outputs by less than 1e-6 (relative L2).
 #[test]
 fn halving_h_max_converges() {
     let record = taft_or_synthetic();
     let reference = Reference::from_record(&record, &SignalParams::default()).unwrap();
-    let p = Params { h_max: 2e-5, ..nonlinear(Params::default()) };
+    let p = nonlinear(Params::default());
     let coarse = run(&p, &reference);
-    let fine = run(&Params { h_max: 1e-5, ..p.clone() }, &reference);
+    let fine = run(&Params { h_max: 0.5 * p.h_max, ..p.clone() }, &reference);
     for o in [Output::TableA, Output::LowerA, Output::UpperF, Output::LowerF, Output::UpperPa] {
         let e = nrmse(&series(&coarse, o), &series(&fine, o));
         println!("{o:?}: relative L2 {e:e}");

@@ -55,6 +55,11 @@ pub struct Fmu {
 impl Fmu {
     /// Instantiate → `signal.file` (empty: built-in record) → setup → initialisation → ready.
     pub fn new(file: &str) -> Fmu {
+        Self::with(file, &[])
+    }
+
+    /// [`Fmu::new`] with Integer (and Enumeration) parameters set before the setup.
+    pub fn with(file: &str, integers: &[(&str, fmi2Integer)]) -> Fmu {
         let cb = callbacks();
         let guid = CString::new(dlst::fmi::variables::guid()).unwrap();
         unsafe {
@@ -64,6 +69,9 @@ impl Fmu {
             let file = CString::new(file).unwrap();
             let file_vr = vr("signal.file");
             assert_eq!(dlst::fmi2SetString(c, &file_vr, 1, &file.as_ptr()), fmi2OK);
+            for &(name, value) in integers {
+                assert_eq!(dlst::fmi2SetInteger(c, &vr(name), 1, &value), fmi2OK, "{name} = {value}");
+            }
             assert_eq!(dlst::fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
             assert_eq!(dlst::fmi2EnterInitializationMode(c), fmi2OK);
             assert_eq!(dlst::fmi2ExitInitializationMode(c), fmi2OK);
