@@ -335,8 +335,7 @@ def nonlinear(fmu_path, taft, rounds, runs=5):
         sys.exit(f"LSODA failed on the nonlinear model: {sol.message}")
     y = np.array([loop.outputs(tk, sol.y[:, k]) for k, tk in enumerate(t)])
     errs = {o: rel_l2(rows[:, 2 + j], y[:, j]) for j, o in enumerate(ref.OUTPUTS) if np.any(y[:, j])}
-    print("
-== nonlinear model (hydraulics = 2), Taft ==")
+    print("\n== nonlinear model (hydraulics = 2), Taft ==")
     print("FMU vs LSODA (rtol 1e-8, relative L2): " + ", ".join(f"{o} {e:.1e}" for o, e in errs.items()))
     env = {**os.environ, "DLST_BENCH_TIME": f"nonlinear:{runs}"}
     out = []

@@ -301,6 +301,60 @@ def fig_fmu(fmu_res, cli, worst, made):
     savefig(fig, "fmu_vs_cli.png", made)
 
 
+ENVELOPE_VARIANTS = {"s1": ("DLST strategy 1", ["--layout", "dlst", "--strategy", "1"]),
+                     "ehst": ("EHST", ["--layout", "ehst"])}
+
+
+def servo_capacity(cli):
+    """`(A, Ps − Pr, v_max = Kq/A)` per actuator from `dlst params` (the defaults every run here uses)."""
+    values = {}
+    for line in cli("params").splitlines():
+        parts = line.split()
+        if len(parts) >= 2:
+            try:
+                values[parts[0]] = float(parts[1])
+            except ValueError:
+                pass
+    return {side: (values[f"{side}.A"], values[f"{side}.Ps"] - values[f"{side}.Pr"],
+                   values[f"{side}.Kq"] / values[f"{side}.A"]) for side in ("lower", "upper")}
+
+
+def fig_envelopes(cli, made):
+    """Per record, the performance envelope of each actuator (DLST lower, DLST upper, EHST):
+    force against piston velocity at every sample of the linear and the nonlinear run (case 3),
+    over the capacity of a fully open valve, F = ±A·(Ps − Pr)·(1 ∓ v·|v|/v_max²) with
+    v_max = Kq/A (docs/MODEL.md §10: the orifice law in steady flow)."""
+    cap = servo_capacity(cli)
+    for record in LABEL:
+        runs = {(v, h): cli.run(f"envelope_{record}_{v}_{h}", record, *flags, "--set", f"hydraulics={h}")[0]
+                for v, (_, flags) in ENVELOPE_VARIANTS.items() for h in ("linear", "nonlinear")}
+        panels = [("s1", "lower"), ("s1", "upper"), ("ehst", "lower")]
+        fig, axes = plt.subplots(1, len(panels), figsize=(13, 4.2))
+        for ax, (v, side) in zip(axes, panels):
+            area, dp, v_max = cap[side]
+            f_max = area * dp
+            for h, colour in (("linear", "tab:blue"), ("nonlinear", "tab:orange")):
+                ts = runs[(v, h)]
+                vel = ts["lower.v"] if side == "lower" else ts["upper.v"] - ts["lower.v"]
+                ax.plot(vel, ts[f"{side}.F"] / 1e3, ".", ms=1.5, color=colour, alpha=0.5, label=f"{h} model")
+            vv = np.linspace(-1.2 * v_max, 1.2 * v_max, 400)
+            ax.plot(vv, f_max * (1 - vv * np.abs(vv) / v_max**2) / 1e3, "k-", lw=1.2,
+                    label="capacity, valve fully open")
+            ax.plot(vv, -f_max * (1 + vv * np.abs(vv) / v_max**2) / 1e3, "k-", lw=1.2)
+            ax.axhline(0, color="0.8", lw=0.5)
+            ax.axvline(0, color="0.8", lw=0.5)
+            ax.set_xlim(-1.2 * v_max, 1.2 * v_max)
+            ax.set_ylim(-2.2 * f_max / 1e3, 2.2 * f_max / 1e3)
+            ax.set_xlabel("piston velocity relative to the cylinder (m/s)")
+            ax.set_ylabel(f"{side} actuator force (kN)")
+            ax.set_title(f"{ENVELOPE_VARIANTS[v][0]}, {side}: A·(Ps − Pr) = {f_max / 1e3:.0f} kN, "
+                         f"Kq/A = {v_max:.3g} m/s", fontsize=9)
+            ax.grid(alpha=0.3)
+        axes[0].legend(loc="lower left", fontsize=8, markerscale=6)
+        fig.suptitle(f"Performance envelopes: {LABEL[record]}, case 3 (c = 5, PGA 8 m/s²)")
+        savefig(fig, f"envelope_{record}.png", made)
+
+
 def fig_table3(table, made):
     fig, ax = plt.subplots(figsize=(11, 2.2 + 0.35 * len(table["rows"])))
     ax.axis("off")
@@ -372,6 +426,8 @@ def main():
                     help="DLST.fmu for the FMU figure (built with the packager if missing)")
     ap.add_argument("--motions", help="ground-motion folder (default: $DLST_MOTIONS)")
     ap.add_argument("--data", default=str(REPO / "out/paper"), help="folder for the intermediate CSVs")
+    ap.add_argument("--envelopes-only", action="store_true",
+                    help="only the performance-envelope figures of docs/RESULTS.md §8 (docs/RESULTS.md is not rewritten)")
     args = ap.parse_args()
     started = time.perf_counter()
 
@@ -384,6 +440,11 @@ def main():
     data.mkdir(parents=True, exist_ok=True)
     binary = Path(args.cli) if args.cli else build_cli()
     cli = Cli(binary, motions, data)
+    if args.envelopes_only:
+        made = []
+        fig_envelopes(cli, made)
+        print(f"wrote {', '.join(made)} to {FIGURES.relative_to(REPO)}")
+        return
 
     # 1. Parameter studies: every case × record × variant.
     cases_csv = data / "cases.csv"
@@ -464,6 +525,7 @@ def main():
         ])
     fig_table3(table3, made)
     fig_fmu(fmu_res, ts["s1"], fmu_worst, made)
+    fig_envelopes(cli, made)
 
     write_results(rows, met, comp, c_star, at_c, table3, made, design_text, fmu_worst, fmu_worst_name, ts)
     # 7. Drive iteration (its own script, so that it can be regenerated alone).
