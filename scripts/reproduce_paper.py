@@ -321,12 +321,16 @@ def servo_capacity(cli):
 
 def fig_envelopes(cli, made):
     """Per record, the performance envelope of each actuator (DLST lower, DLST upper, EHST):
-    force against piston velocity at every sample of the linear and the nonlinear run (case 3),
+    force against piston velocity at every sample of the linear and the nonlinear run (case 3;
+    Taft also case 10),
     over the capacity of a fully open valve, F = ±A·(Ps − Pr)·(1 ∓ v·|v|/v_max²) with
     v_max = Kq/A (docs/MODEL.md §10: the orifice law in steady flow)."""
     cap = servo_capacity(cli)
-    for record in LABEL:
-        runs = {(v, h): cli.run(f"envelope_{record}_{v}_{h}", record, *flags, "--set", f"hydraulics={h}")[0]
+    # Case 3 on every record, and Taft without compression (case 10: 293 mm on a 250 mm stroke),
+    # where the nonlinear table saturates.
+    for record, case, name in [(r, 3, f"envelope_{r}.png") for r in LABEL] + [("taft", 10, "envelope_taft_case10.png")]:
+        runs = {(v, h): cli.run(f"envelope_{record}_{case}_{v}_{h}", record, *flags, "--case", str(case), "--set",
+                                f"hydraulics={h}")[0]
                 for v, (_, flags) in ENVELOPE_VARIANTS.items() for h in ("linear", "nonlinear")}
         panels = [("s1", "lower"), ("s1", "upper"), ("ehst", "lower")]
         fig, axes = plt.subplots(1, len(panels), figsize=(13, 4.2))
@@ -351,8 +355,9 @@ def fig_envelopes(cli, made):
                          f"Kq/A = {v_max:.3g} m/s", fontsize=9)
             ax.grid(alpha=0.3)
         axes[0].legend(loc="lower left", fontsize=8, markerscale=6)
-        fig.suptitle(f"Performance envelopes: {LABEL[record]}, case 3 (c = 5, PGA 8 m/s²)")
-        savefig(fig, f"envelope_{record}.png", made)
+        what = "c = 5" if case == 3 else "c = 1, no time compression"
+        fig.suptitle(f"Performance envelopes: {LABEL[record]}, case {case} ({what}, PGA 8 m/s²)")
+        savefig(fig, name, made)
 
 
 def fig_table3(table, made):
