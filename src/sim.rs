@@ -444,30 +444,28 @@ impl ExpRk4 {
         }
         let f = |w: &[f64; NW], u: &[f64; NX]| residual(&self.cl, &lambda, x, w, u);
         let (w0, w_mid, w1) = (w(t), w(t + 0.5 * h), w(t + h));
-        // Plain loops: `array::from_fn` is not inlined here and costs a tenth of the step.
         let n1 = self.cl.eval(x, &w0).0;
         let mut a = *x;
         for i in 0..NX {
             a[i] += 0.5 * h * n1[i];
         }
-        for k in 0..4 {
-            a[p[k]] = x[p[k]] + wt.q[k] * n1[p[k]];
+        for (k, &i) in p.iter().enumerate() {
+            a[i] = x[i] + wt.q[k] * n1[i];
         }
         let n2 = f(&w_mid, &a);
         let mut b = *x;
         for i in 0..NX {
             b[i] += 0.5 * h * n2[i];
         }
-        for k in 0..4 {
-            b[p[k]] = x[p[k]] + wt.q[k] * n2[p[k]];
+        for (k, &i) in p.iter().enumerate() {
+            b[i] = x[i] + wt.q[k] * n2[i];
         }
         let n3 = f(&w_mid, &b);
         let mut c = *x;
         for i in 0..NX {
             c[i] += h * n3[i];
         }
-        for k in 0..4 {
-            let i = p[k];
+        for (k, &i) in p.iter().enumerate() {
             c[i] = x[i] + wt.e_half[k] * (a[i] - x[i]) + wt.q[k] * (2.0 * n3[i] - n1[i]);
         }
         let n4 = f(&w1, &c);
@@ -477,8 +475,7 @@ impl ExpRk4 {
         }
         // docs/MODEL.md §10: a chamber pressure never falls below 0; the rates' floor alone lets
         // one step overshoot it.
-        for k in 0..4 {
-            let i = p[k];
+        for (k, &i) in p.iter().enumerate() {
             let v = x[i] + wt.b1[k] * n1[i] + wt.b23[k] * (n2[i] + n3[i]) + wt.b4[k] * n4[i];
             next[i] = v.max(0.0);
         }
@@ -487,7 +484,14 @@ impl ExpRk4 {
 
     /// Integrates from the last grid point to `end` over the internal grid `origin + j·h`
     /// (the grid ends at `boundary`, the next record sample, if any).
-    fn integrate(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+    fn integrate(
+        &mut self,
+        end: f64,
+        origin: f64,
+        boundary: Option<f64>,
+        w: &impl Fn(f64) -> [f64; NW],
+        w_end: [f64; NW],
+    ) {
         if self.fault.is_none() {
             let snap = BOUNDARY_SNAP * self.h;
             loop {
@@ -522,7 +526,7 @@ impl ExpRk4 {
             }
         }
         self.pack();
-        self.y = self.cl.eval(&self.x, &w(end)).1;
+        self.y = self.cl.eval(&self.x, &w_end).1;
     }
 }
 
@@ -639,7 +643,7 @@ impl Simulation {
                 r.base = base;
                 r.t_base = t_base;
                 r.fault = None;
-                let w = |t| inputs_at(record, held, t);
+                let (_, _, w) = stage_inputs(record, held, t_base);
                 r.x = if t == t_base { base } else { r.step(&base, t_base, t - t_base, &w) };
                 r.pack();
             }
@@ -726,29 +730,8 @@ impl Simulation {
                 Engine::Exact(e) => e.segment(self.t, end, last.then_some(h), w1),
                 Engine::ExpRk4(r) => {
                     let (record, held) = (&self.record, self.held);
-                    match record {
-                        Some(rec) => {
-                            let dt = rec.dt();
-                            let k = floor(r.t_base / dt + BOUNDARY_SNAP);
-                            let (origin, boundary) = (k * dt, (k + 1.0) * dt);
-                            // Between two samples the inputs are affine in time: interpolated
-                            // from the interval's ends, not looked up in the record per stage.
-                            let (w0, w1) = (inputs_at(record, held, origin), inputs_at(record, held, boundary));
-                            let mut slope = [0.0; NW];
-                            for i in 0..NW {
-                                slope[i] = (w1[i] - w0[i]) / dt;
-                            }
-                            let w = |t: f64| -> [f64; NW] {
-                                let mut w = w0;
-                                for i in 0..NW {
-                                    w[i] += (t - origin) * slope[i];
-                                }
-                                w
-                            };
-                            r.integrate(end, origin, Some(boundary), &w);
-                        }
-                        None => r.integrate(end, 0.0, None, &|_| held),
-                    }
+                    let (origin, boundary, w) = stage_inputs(record, held, r.t_base);
+                    r.integrate(end, origin, boundary, &w, w1);
                 }
             }
             self.t = end;
@@ -847,6 +830,40 @@ fn inputs_at(record: &Option<Samples>, held: [f64; NW], t: f64) -> [f64; NW] {
         (w[Input::ALow as usize], w[Input::AHigh as usize]) = r.interpolate(t);
     }
     w
+}
+
+/// The inputs the nonlinear engine's stages see from the grid point `t_base` on: the start and
+/// end of the record sample interval holding it (`None` when streaming) and the inputs over it,
+/// affine in time there (interpolated from the interval's ends, not looked up in the record per
+/// stage, 7 % of a step). The same for a run and for a state restored at `t_base`, so that it
+/// continues bit for bit; outputs read the record itself ([`inputs_at`]).
+fn stage_inputs(
+    record: &Option<Samples>,
+    held: [f64; NW],
+    t_base: f64,
+) -> (f64, Option<f64>, impl Fn(f64) -> [f64; NW]) {
+    let (origin, boundary, dt) = match record {
+        Some(rec) => {
+            let dt = rec.dt();
+            let k = floor(t_base / dt + BOUNDARY_SNAP);
+            (k * dt, Some((k + 1.0) * dt), dt)
+        }
+        None => (0.0, None, 1.0),
+    };
+    let w0 = inputs_at(record, held, origin);
+    let w1 = boundary.map_or(w0, |b| inputs_at(record, held, b));
+    let mut slope = [0.0; NW];
+    for i in 0..NW {
+        slope[i] = (w1[i] - w0[i]) / dt;
+    }
+    let w = move |t: f64| {
+        let mut w = w0;
+        for i in 0..NW {
+            w[i] += (t - origin) * slope[i];
+        }
+        w
+    };
+    (origin, boundary, w)
 }
 
 /// `x.floor()`; `as` truncation for `x ≥ 0` (the same value, without the libm call that
