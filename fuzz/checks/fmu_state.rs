@@ -132,8 +132,8 @@ fn restore_and_step(fmu: &Fmu, bytes: &[u8], h: f64) {
     status_ok(unsafe { fmi2GetReal(fmu.0, reals.as_ptr(), reals.len(), values.as_mut_ptr()) }, "fmi2GetReal");
 }
 
-/// Writes the seeds: `h` then the state, from a fresh instance, a DLST run and a streamed EHST
-/// run with an external force. `params` are set after instantiation, `inputs` during
+/// Writes the seeds: `h` then the state, from a fresh instance, a DLST run, a streamed EHST
+/// run with an external force and a nonlinear DLST run (`hydraulics = 2`) with one. `params` are set after instantiation, `inputs` during
 /// initialisation (FMI 2.0 allows inputs no earlier), then `steps` steps of `h` are made.
 pub fn write_seeds(dir: &Path) {
     let vr = |name: &str| by_name(name).unwrap_or_else(|| panic!("no variable {name}")).0;
@@ -168,6 +168,9 @@ pub fn write_seeds(dir: &Path) {
         ("fresh", run(&[], &[], 0, 0.01)),
         ("dlst-running", run(&[], &[], 5, 0.01)),
         ("ehst-stream", run(&stream, &stream_inputs, 3, 1e-3)),
+        // The nonlinear engine's state (chamber pressures, the last grid point and its time),
+        // saved between internal grid points.
+        ("dlst-nonlinear-running", run(&[("hydraulics", 2)], &stream_inputs[..1], 7, 0.0137)),
     ] {
         std::fs::write(dir.join(name), seed).expect("seed file");
     }
