@@ -80,8 +80,10 @@ impl Chambers {
     /// Signed square root with a linear laminar band: `g(Δp)` of docs/MODEL.md §10.
     #[inline]
     fn g(&self, dp: f64) -> f64 {
-        if dp.abs() >= self.p_lam {
-            dp.signum() * dp.abs().sqrt()
+        if dp >= self.p_lam {
+            dp.sqrt()
+        } else if dp <= -self.p_lam {
+            -(-dp).sqrt()
         } else {
             dp / self.sqrt_p_lam
         }
@@ -120,14 +122,14 @@ impl Chambers {
     /// `(Pa', Pb', Qa, Qb)` at spool opening `xv`, pressures `pa, pb`, piston position `y` and
     /// velocity `y_rate` relative to the cylinder, with the cavitation floor: a chamber at or
     /// below 0 Pa does not lose pressure.
-    #[inline]
+    #[inline(always)]
     pub fn pressure_rates(&self, xv: f64, pa: f64, pb: f64, y: f64, y_rate: f64) -> (f64, f64, f64, f64) {
         let (qa, qb) = self.flows(xv, pa, pb);
-        let (va, vb) = self.volumes(y);
+        let (sa, sb) = self.oil_stiffness(y);
         let leak = self.kce * (pa - pb);
         let displaced = self.area * y_rate;
-        let mut dpa = self.beta_e / va * (qa - displaced - leak);
-        let mut dpb = self.beta_e / vb * (-qb + displaced + leak);
+        let mut dpa = sa * (qa - displaced - leak);
+        let mut dpb = sb * (-qb + displaced + leak);
         if pa <= 0.0 {
             dpa = dpa.max(0.0);
         }
@@ -135,6 +137,40 @@ impl Chambers {
             dpb = dpb.max(0.0);
         }
         (dpa, dpb, qa, qb)
+    }
+
+    /// `(∂Pa'/∂Pa, ∂Pb'/∂Pb)` (1/s, ≤ 0) at spool opening `xv`, pressures `pa, pb` and piston
+    /// position `y`: each chamber's pressure against its own orifice and the cross-port leakage.
+    /// These are the stiff rates of the loop (up to ≈ 10⁵ 1/s in the laminar band of an open
+    /// valve), which the integrator treats exponentially ([`crate::sim`]).
+    #[inline]
+    pub fn pressure_decay(&self, xv: f64, pa: f64, pb: f64, y: f64) -> (f64, f64) {
+        let x = xv.clamp(-1.0, 1.0);
+        let k = self.k_orifice * x.abs();
+        // The pressure drops across the orifices chamber a and b are connected through.
+        let (da, db) = if x >= 0.0 { (self.ps - pa, pb - self.pr) } else { (pa - self.pr, self.ps - pb) };
+        let (sa, sb) = self.oil_stiffness(y);
+        (-sa * (k * self.slope(da) + self.kce), -sb * (k * self.slope(db) + self.kce))
+    }
+
+    /// `(βe/Va, βe/Vb)` (Pa/m³) at piston position `y`, with one division (the rates' slowest
+    /// operation, on their critical path).
+    #[inline(always)]
+    fn oil_stiffness(&self, y: f64) -> (f64, f64) {
+        let (va, vb) = self.volumes(y);
+        let r = self.beta_e / (va * vb);
+        (r * vb, r * va)
+    }
+
+    /// `g'(Δp)`: `1/(2·sqrt|Δp|)`, `1/sqrt(p_lam)` in the laminar band.
+    #[inline]
+    fn slope(&self, dp: f64) -> f64 {
+        let d = dp.abs();
+        if d >= self.p_lam {
+            0.5 / d.sqrt()
+        } else {
+            1.0 / self.sqrt_p_lam
+        }
     }
 
     /// End-cushion force (N) beyond ±stroke, 0 inside.
@@ -161,16 +197,14 @@ impl Chambers {
         self.area * (pa - pb) + self.stop_force(y, y_rate) - self.friction(y_rate)
     }
 
-    /// Largest eigenvalue magnitude (1/s) of the actuator's fastest real modes that an explicit
-    /// integrator must resolve, for a load of mass `mass` (kg): a chamber's pressure against its
-    /// own orifice and leakage, in the laminar band of a fully open valve (the steepest flow law
-    /// can be) with the chamber at its smallest volume within the stroke, and the Coulomb
-    /// friction's velocity band.
+    /// Largest eigenvalue magnitude (1/s) of the actuator's modes that the explicit part of the
+    /// integrator must resolve, for a load of mass `mass` (kg): the end cushion (mass on
+    /// `k_s`, damped by `c_s`) and the Coulomb friction's velocity band. The chamber pressures'
+    /// own rates, the stiffest by far, are integrated exponentially and set no bound.
     pub fn stiffness(&self, mass: f64) -> f64 {
-        let v_min = (self.v0 - self.area * self.stroke).max(0.1 * self.v0);
-        let pressure = self.beta_e / v_min * (self.k_orifice / self.sqrt_p_lam + 2.0 * self.kce);
+        let cushion = (self.k_stop / mass).sqrt() + self.c_stop / mass;
         let friction = (self.fc / FRICTION_VELOCITY + self.b) / mass;
-        pressure.max(friction)
+        cushion.max(friction)
     }
 
     /// Supply and return pressure (Pa).
@@ -255,6 +289,28 @@ mod tests {
         let (_, v) = run(2.0 * s.friction_Fc);
         let free = (2.0 - 1.0) * s.friction_Fc / m * 1.0;
         assert!((v - free).abs() < 0.01 * free, "v = {v}, (F − Fc)/m·t = {free}");
+    }
+
+    /// The pressures' own rates are the derivatives of their rates (central differences), on
+    /// both sides of the valve, in and out of the laminar band, at several piston positions.
+    #[test]
+    fn pressure_decay_is_the_diagonal_of_the_rates_jacobian() {
+        let c = upper();
+        let (ps, pr) = c.supply();
+        for xv in [-1.5, -0.3, 0.2, 1.0] {
+            for (pa, pb) in [(0.5 * ps, 0.4 * ps), (ps - 0.3 * c.p_lam, pr + 0.2 * c.p_lam), (0.9 * ps, 0.05 * ps)] {
+                for y in [-0.8 * c.stroke, 0.0, 0.5 * c.stroke] {
+                    let (la, lb) = c.pressure_decay(xv, pa, pb, y);
+                    let d = 1e-3 * c.p_lam;
+                    let ra = |p: f64| c.pressure_rates(xv, p, pb, y, 0.0).0;
+                    let rb = |p: f64| c.pressure_rates(xv, pa, p, y, 0.0).1;
+                    let (fa, fb) = ((ra(pa + d) - ra(pa - d)) / (2.0 * d), (rb(pb + d) - rb(pb - d)) / (2.0 * d));
+                    assert!(la <= 0.0 && lb <= 0.0);
+                    assert!((la - fa).abs() < 1e-6 * fa.abs(), "xv {xv} pa {pa} y {y}: {la} vs {fa}");
+                    assert!((lb - fb).abs() < 1e-6 * fb.abs(), "xv {xv} pb {pb} y {y}: {lb} vs {fb}");
+                }
+            }
+        }
     }
 
     /// Cushions push back beyond the stroke only; chamber volumes ≤ 0 are named.

@@ -10,7 +10,7 @@ use crate::design::Design;
 use crate::hydraulics::Chambers;
 use crate::lti::{Discrete, EigenError, LinearSystem};
 use crate::params::{HydraulicsModel, Params};
-use crate::plant::{ClosedLoop, Input, Output, Rate, State, FIRST_ORDER_HOLD, NW, NX, NY};
+use crate::plant::{ClosedLoop, Input, Output, Rate, State, CHAMBER_PRESSURES, FIRST_ORDER_HOLD, NW, NX, NY};
 use crate::signal::{Parts, Reference};
 use nalgebra::Complex;
 use std::sync::Arc;
@@ -347,17 +347,22 @@ impl Exact {
 }
 
 /// RK4's real-axis stability limit is `h·|λ| ≤ 2.785`; the internal step keeps `h·|λ| ≤ 2`
-/// for the stiffest mode [`ClosedLoop::stiffness`] bounds.
+/// for the stiffest mode of the explicit part that [`ClosedLoop::stiffness`] bounds.
 const RK4_STABLE: f64 = 2.0;
 
-/// The nonlinear loop (docs/MODEL.md §10) integrated with classical RK4 on an internal grid fixed
-/// by the record (its sample step divided into equal steps ≤ `hydraulics.h_max` and within
-/// RK4's stability limit), never by the communication step: the state is kept at the last
-/// grid point and the state at the simulation's time is one partial step from it, so a run
-/// gives the same result however it is cut into steps. A change of the set inputs (value or rate) is the only
-/// thing that puts a grid point where the master stepped (there the inputs jump).
+/// The nonlinear loop (docs/MODEL.md §10) integrated with an exponential RK4 (Cox–Matthews
+/// ETDRK4) whose linear part is the diagonal of the chamber pressures' own rates, taken at the
+/// start of each step ([`ClosedLoop::pressure_decay`]): those rates are the loop's stiff part
+/// (up to ≈ 10⁵ 1/s where an open orifice's pressure drop is in its laminar band) and are
+/// integrated exactly, every other state by classical RK4 (to which the method reduces where
+/// the diagonal is 0). The internal grid is fixed by the record (its sample step divided into
+/// equal steps ≤ `hydraulics.h_max` and within RK4's stability limit for the explicit part),
+/// never by the communication step: the state is kept at the last grid point and the state at
+/// the simulation's time is one partial step from it, so a run gives the same result however
+/// it is cut into steps. A change of the set inputs (value or rate) is the only thing that puts
+/// a grid point where the master stepped (there the inputs jump).
 #[derive(Clone, Debug)]
-struct Rk4 {
+struct ExpRk4 {
     cl: ClosedLoop<Chambers>,
     states: Vec<State>,
     /// The linearisation at rest (eigenvalues, [`Simulation::system`]).
@@ -383,7 +388,7 @@ struct Rk4 {
 /// `(∂y/∂x by state, ∂y/∂w by input index)` of one output, nonzero entries.
 type Gains = (Vec<(State, f64)>, Vec<(usize, f64)>);
 
-/// [`Rk4::gains`], probed with unit changes of each state and input from rest: exact for the
+/// [`ExpRk4::gains`], probed with unit changes of each state and input from rest: exact for the
 /// affine outputs (their differences are exact, e.g. a pressure state of 10⁷ Pa plus 1 Pa).
 fn affine_gains(cl: &ClosedLoop<Chambers>, states: &[State]) -> Vec<Gains> {
     let (rest, w0) = (cl.rest(), [0.0; NW]);
@@ -421,11 +426,89 @@ fn affine_gains(cl: &ClosedLoop<Chambers>, states: &[State]) -> Vec<Gains> {
         .collect()
 }
 
-/// The chamber-pressure states, floored at 0 Pa after each step (docs/MODEL.md §10: a chamber
-/// pressure never falls below 0; the rates' floor alone lets one RK4 step overshoot it).
-const PRESSURES: [State; 4] = [State::Pl1, State::Pb1, State::Pl2, State::Pb2];
+/// The ETDRK4 coefficients of the chamber pressures with own rates `λ` (≤ 0) over a step `h`,
+/// from `φₖ(z) = Σⱼ zʲ/(j + k)!` at `z = λh` and `z/2`: `e^{z/2}`, `q = h/2·φ₁(z/2)` and the
+/// weights `h·(φ₁ − 3φ₂ + 4φ₃)`, `h·(2φ₂ − 4φ₃)` (each middle stage), `h·(4φ₃ − φ₂)` at `z`.
+/// For `λ = 0` they are classical RK4's 1, h/2, h/6, h/3, h/6.
+#[derive(Clone, Copy, Debug)]
+struct Weights {
+    e_half: [f64; 4],
+    q: [f64; 4],
+    b1: [f64; 4],
+    b23: [f64; 4],
+    b4: [f64; 4],
+}
 
-impl Rk4 {
+/// Below this `|z/2|` the φ functions are summed as series (9 terms leave < 10⁻¹⁶), above by
+/// their closed forms `φₖ₊₁ = (φₖ − 1/k!)/w`, which cancel for small `w`.
+const PHI_SERIES: f64 = 0.125;
+
+/// `1/(j + 3)!` for `j = 8 … 0`: the series of `φ₃` in Horner order.
+const PHI3_SERIES: [f64; 9] = [
+    1.0 / 39_916_800.0,
+    1.0 / 3_628_800.0,
+    1.0 / 362_880.0,
+    1.0 / 40_320.0,
+    1.0 / 5_040.0,
+    1.0 / 720.0,
+    1.0 / 120.0,
+    1.0 / 24.0,
+    1.0 / 6.0,
+];
+
+impl Weights {
+    #[inline]
+    fn new(h: f64, lambda: &[f64; 4]) -> Self {
+        let w = lambda.map(|l| 0.5 * h * l);
+        let (mut e, mut p1, mut p2, mut p3) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        if w.iter().all(|w| w.abs() < PHI_SERIES) {
+            // The usual case (slow pressures): four independent series, side by side.
+            p3 = [PHI3_SERIES[0]; 4];
+            for c in &PHI3_SERIES[1..] {
+                for k in 0..4 {
+                    p3[k] = p3[k] * w[k] + c;
+                }
+            }
+            for k in 0..4 {
+                p2[k] = 0.5 + w[k] * p3[k];
+                p1[k] = 1.0 + w[k] * p2[k];
+                e[k] = 1.0 + w[k] * p1[k];
+            }
+        } else {
+            for k in 0..4 {
+                (e[k], p1[k], p2[k], p3[k]) = phi(w[k]);
+            }
+        }
+        let mut out = Weights { e_half: e, q: [0.0; 4], b1: [0.0; 4], b23: [0.0; 4], b4: [0.0; 4] };
+        for k in 0..4 {
+            // At z = 2w: φₖ(2w) = 2⁻ᵏ·(e^w·φₖ(w) + Σⱼ₌₁ᵏ φⱼ(w)/(k − j)!), free of cancellation.
+            let phi1 = 0.5 * (e[k] * p1[k] + p1[k]);
+            let phi2 = 0.25 * (e[k] * p2[k] + p1[k] + p2[k]);
+            let phi3 = 0.125 * (e[k] * p3[k] + 0.5 * p1[k] + p2[k] + p3[k]);
+            out.q[k] = 0.5 * h * p1[k];
+            out.b1[k] = h * (phi1 - 3.0 * phi2 + 4.0 * phi3);
+            out.b23[k] = h * (2.0 * phi2 - 4.0 * phi3);
+            out.b4[k] = h * (4.0 * phi3 - phi2);
+        }
+        out
+    }
+}
+
+/// `(e^w, φ₁(w), φ₂(w), φ₃(w))`: the series below [`PHI_SERIES`], the closed forms above.
+fn phi(w: f64) -> (f64, f64, f64, f64) {
+    if w.abs() < PHI_SERIES {
+        let p3 = PHI3_SERIES.iter().fold(0.0, |acc, c| acc * w + c);
+        let p2 = 0.5 + w * p3;
+        let p1 = 1.0 + w * p2;
+        (1.0 + w * p1, p1, p2, p3)
+    } else {
+        let p1 = w.exp_m1() / w;
+        let p2 = (p1 - 1.0) / w;
+        (w.exp(), p1, p2, (p2 - 0.5) / w)
+    }
+}
+
+impl ExpRk4 {
     fn new(p: &Params, cl: ClosedLoop<Chambers>, dt: Option<f64>) -> Self {
         let rest = cl.rest();
         let sys = cl.linearise(&rest, &[0.0; NW]);
@@ -436,7 +519,7 @@ impl Rk4 {
         };
         let states = cl.states();
         let gains = affine_gains(&cl, &states);
-        let mut r = Rk4 {
+        let mut r = ExpRk4 {
             states,
             sys,
             h,
@@ -459,26 +542,80 @@ impl Rk4 {
         self.packed.push(self.t_base);
     }
 
-    /// One classical RK4 step of length `h` from `x` at `t`, inputs `w(t)`.
+    /// One ETDRK4 step of length `h` from `x` at `t`, inputs `w(t)`: with `N(u) = f(u) − λ·(u − x)`
+    /// (`λ` the pressures' own rates at `x`, 0 elsewhere, where this is classical RK4),
+    /// `a = x + q·f(x)`, `b = x + q·N(a)`, `c = x + e_half·(a − x) + q·(2·N(b) − f(x))`,
+    /// `x⁺ = x + b1·f(x) + b23·(N(a) + N(b)) + b4·N(c)`.
     #[inline]
     fn step(&self, x: &[f64; NX], t: f64, h: f64, w: &impl Fn(f64) -> [f64; NW]) -> [f64; NX] {
-        let f = |w: &[f64; NW], x: &[f64; NX]| self.cl.eval(x, w).0;
-        let stage = |k: &[f64; NX], c: f64| -> [f64; NX] { std::array::from_fn(|i| x[i] + c * k[i]) };
+        let lambda = self.cl.pressure_decay(x);
+        let p = CHAMBER_PRESSURES.map(|s| s as usize);
+        let wt = Weights::new(h, &lambda);
+        #[inline(always)]
+        fn residual(
+            cl: &ClosedLoop<Chambers>,
+            lambda: &[f64; 4],
+            x: &[f64; NX],
+            w: &[f64; NW],
+            u: &[f64; NX],
+        ) -> [f64; NX] {
+            let mut f = cl.eval(u, w).0;
+            for (k, s) in CHAMBER_PRESSURES.into_iter().enumerate() {
+                let i = s as usize;
+                f[i] -= lambda[k] * (u[i] - x[i]);
+            }
+            f
+        }
+        let f = |w: &[f64; NW], u: &[f64; NX]| residual(&self.cl, &lambda, x, w, u);
         let (w0, w_mid, w1) = (w(t), w(t + 0.5 * h), w(t + h));
-        let k1 = f(&w0, x);
-        let k2 = f(&w_mid, &stage(&k1, 0.5 * h));
-        let k3 = f(&w_mid, &stage(&k2, 0.5 * h));
-        let k4 = f(&w1, &stage(&k3, h));
-        let mut next: [f64; NX] = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
-        for s in PRESSURES {
-            next[s as usize] = next[s as usize].max(0.0);
+        let n1 = self.cl.eval(x, &w0).0;
+        let mut a = *x;
+        for i in 0..NX {
+            a[i] += 0.5 * h * n1[i];
+        }
+        for (k, &i) in p.iter().enumerate() {
+            a[i] = x[i] + wt.q[k] * n1[i];
+        }
+        let n2 = f(&w_mid, &a);
+        let mut b = *x;
+        for i in 0..NX {
+            b[i] += 0.5 * h * n2[i];
+        }
+        for (k, &i) in p.iter().enumerate() {
+            b[i] = x[i] + wt.q[k] * n2[i];
+        }
+        let n3 = f(&w_mid, &b);
+        let mut c = *x;
+        for i in 0..NX {
+            c[i] += h * n3[i];
+        }
+        for (k, &i) in p.iter().enumerate() {
+            c[i] = x[i] + wt.e_half[k] * (a[i] - x[i]) + wt.q[k] * (2.0 * n3[i] - n1[i]);
+        }
+        let n4 = f(&w1, &c);
+        let mut next = *x;
+        for i in 0..NX {
+            next[i] += h / 6.0 * (n1[i] + 2.0 * (n2[i] + n3[i]) + n4[i]);
+        }
+        // docs/MODEL.md §10: a chamber pressure never falls below 0; the rates' floor alone lets
+        // one step overshoot it.
+        for (k, &i) in p.iter().enumerate() {
+            let v = x[i] + wt.b1[k] * n1[i] + wt.b23[k] * (n2[i] + n3[i]) + wt.b4[k] * n4[i];
+            next[i] = v.max(0.0);
         }
         next
     }
 
     /// Integrates from the last grid point to `end` over the internal grid `origin + j·h`
     /// (the grid ends at `boundary`, the next record sample, if any).
-    fn integrate(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+    fn integrate(
+        &mut self,
+        end: f64,
+        origin: f64,
+        boundary: Option<f64>,
+        w: &impl Fn(f64) -> [f64; NW],
+        w_end: [f64; NW],
+    ) {
         if self.fault.is_none() {
             let snap = BOUNDARY_SNAP * self.h;
             loop {
@@ -513,18 +650,18 @@ impl Rk4 {
             }
         }
         self.pack();
-        self.y = self.cl.eval(&self.x, &w(end)).1;
+        self.y = self.cl.eval(&self.x, &w_end).1;
     }
 }
 
-/// How a simulation advances: the exact discretisation of the linear loop or RK4 on the
-/// nonlinear one. The linear engine stays inline (its `[x; w; 1]` buffer is read on every output
+/// How a simulation advances: the exact discretisation of the linear loop or the exponential
+/// RK4 on the nonlinear one. The linear engine stays inline (its `[x; w; 1]` buffer is read on every output
 /// and step: no pointer to follow on the hot path); a simulation is one per run.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum Engine {
     Exact(Exact),
-    Rk4(Box<Rk4>),
+    ExpRk4(Box<ExpRk4>),
 }
 
 /// A running closed loop.
@@ -549,7 +686,7 @@ impl Simulation {
         };
         let engine = match p.hydraulics {
             HydraulicsModel::Linear => Engine::Exact(Exact::new(ClosedLoop::new(p, design, stream))),
-            HydraulicsModel::Nonlinear => Engine::Rk4(Box::new(Rk4::new(
+            HydraulicsModel::Nonlinear => Engine::ExpRk4(Box::new(ExpRk4::new(
                 p,
                 ClosedLoop::nonlinear(p, design, stream),
                 record.as_ref().map(Samples::dt),
@@ -565,7 +702,7 @@ impl Simulation {
         let w = self.inputs_at(self.t);
         match &mut self.engine {
             Engine::Exact(e) => e.set_w(w),
-            Engine::Rk4(r) => r.y = r.cl.eval(&r.x, &w).1,
+            Engine::ExpRk4(r) => r.y = r.cl.eval(&r.x, &w).1,
         }
     }
 
@@ -580,7 +717,7 @@ impl Simulation {
     pub fn state(&self) -> &[f64] {
         match &self.engine {
             Engine::Exact(e) => &e.z[..e.n],
-            Engine::Rk4(r) => &r.packed,
+            Engine::ExpRk4(r) => &r.packed,
         }
     }
 
@@ -588,7 +725,7 @@ impl Simulation {
     pub fn non_finite_state(&self) -> Option<usize> {
         let x = match &self.engine {
             Engine::Exact(e) => &e.z[..e.n],
-            Engine::Rk4(r) => &r.x[..],
+            Engine::ExpRk4(r) => &r.x[..],
         };
         // One sum instead of a test per value: `v·0` is NaN exactly when `v` is not finite.
         if x.iter().fold(0.0, |s, v| s + v * 0.0) != 0.0 {
@@ -601,7 +738,7 @@ impl Simulation {
     pub fn fault(&self) -> Option<&str> {
         match &self.engine {
             Engine::Exact(_) => None,
-            Engine::Rk4(r) => r.fault.as_deref(),
+            Engine::ExpRk4(r) => r.fault.as_deref(),
         }
     }
 
@@ -618,7 +755,7 @@ impl Simulation {
                 }
                 e.z[..e.n].copy_from_slice(state);
             }
-            Engine::Rk4(r) => {
+            Engine::ExpRk4(r) => {
                 let n = r.states.len();
                 let Some((&t_base, x)) = state.split_last().filter(|(_, x)| x.len() == n) else { return false };
                 if !(t_base <= t && t - t_base <= r.h * (1.0 + BOUNDARY_SNAP)) {
@@ -631,7 +768,7 @@ impl Simulation {
                 r.base = base;
                 r.t_base = t_base;
                 r.fault = None;
-                let w = |t| inputs_at(record, ramps, t);
+                let (_, _, w) = stage_inputs(record, ramps, t_base);
                 r.x = if t == t_base { base } else { r.step(&base, t_base, t - t_base, &w) };
                 r.pack();
             }
@@ -652,7 +789,7 @@ impl Simulation {
         if new.iter().all(|(i, r)| self.ramps[*i].same(r)) {
             return;
         }
-        if let Engine::Rk4(r) = &mut self.engine {
+        if let Engine::ExpRk4(r) = &mut self.engine {
             // The inputs jump here: the state now is where the next steps start.
             r.base = r.x;
             r.t_base = self.t;
@@ -682,7 +819,7 @@ impl Simulation {
     pub fn system(&self) -> &LinearSystem {
         match &self.engine {
             Engine::Exact(e) => &e.sys,
-            Engine::Rk4(r) => &r.sys,
+            Engine::ExpRk4(r) => &r.sys,
         }
     }
 
@@ -702,7 +839,7 @@ impl Simulation {
     pub fn internal_step(&self) -> Option<f64> {
         match &self.engine {
             Engine::Exact(_) => None,
-            Engine::Rk4(r) => Some(r.h),
+            Engine::ExpRk4(r) => Some(r.h),
         }
     }
 
@@ -721,17 +858,10 @@ impl Simulation {
             let w1 = self.inputs_at(end);
             match &mut self.engine {
                 Engine::Exact(e) => e.segment(self.t, end, last.then_some(h), w1),
-                Engine::Rk4(r) => {
+                Engine::ExpRk4(r) => {
                     let (record, ramps) = (&self.record, self.ramps);
-                    let (origin, boundary) = match record {
-                        Some(rec) => {
-                            let dt = rec.dt();
-                            let k = floor(r.t_base / dt + BOUNDARY_SNAP);
-                            (k * dt, Some((k + 1.0) * dt))
-                        }
-                        None => (0.0, None),
-                    };
-                    r.integrate(end, origin, boundary, &|t| inputs_at(record, ramps, t));
+                    let (origin, boundary, w) = stage_inputs(record, ramps, r.t_base);
+                    r.integrate(end, origin, boundary, &w, w1);
                 }
             }
             self.t = end;
@@ -798,13 +928,13 @@ impl Simulation {
                 }
                 Some(y + (0..NW).map(|k| sys.d[(o as usize, k)] * rates[k]).sum::<f64>())
             }
-            Engine::Rk4(r) if o.rate() == Rate::Affine => {
+            Engine::ExpRk4(r) if o.rate() == Rate::Affine => {
                 let dx = r.cl.eval(&r.x, &self.inputs_at(self.t)).0;
                 let (states, inputs) = &r.gains[o as usize];
                 let from_states: f64 = states.iter().map(|&(s, c)| c * dx[s as usize]).sum();
                 Some(from_states + inputs.iter().map(|&(i, c)| c * rates[i]).sum::<f64>())
             }
-            Engine::Rk4(_) => None,
+            Engine::ExpRk4(_) => None,
         }
     }
 
@@ -812,7 +942,7 @@ impl Simulation {
     pub fn output(&self, o: Output) -> f64 {
         match &self.engine {
             Engine::Exact(e) => e.outputs.eval(o as usize, &e.z),
-            Engine::Rk4(r) => r.y[o as usize],
+            Engine::ExpRk4(r) => r.y[o as usize],
         }
     }
 
@@ -820,7 +950,7 @@ impl Simulation {
     pub fn outputs(&self) -> [f64; NY] {
         match &self.engine {
             Engine::Exact(e) => e.outputs.all(&e.z),
-            Engine::Rk4(r) => r.y,
+            Engine::ExpRk4(r) => r.y,
         }
     }
 
@@ -839,7 +969,7 @@ impl Simulation {
                     })
                     .collect()
             }
-            Engine::Rk4(_) => Vec::new(),
+            Engine::ExpRk4(_) => Vec::new(),
         };
         Selection { terms, outputs }
     }
@@ -858,7 +988,7 @@ impl Simulation {
                 }
                 y
             }
-            Engine::Rk4(r) => s.outputs.map(|o| r.y[o as usize]),
+            Engine::ExpRk4(r) => s.outputs.map(|o| r.y[o as usize]),
         }
     }
 }
@@ -874,6 +1004,44 @@ fn inputs_at(record: &Option<Samples>, ramps: [Ramp; NW], t: f64) -> [f64; NW] {
         (w[Input::ALow as usize], w[Input::AHigh as usize]) = r.interpolate(t);
     }
     w
+}
+
+/// The inputs the nonlinear engine's stages see from the grid point `t_base` on: the start and
+/// end of the record sample interval holding it (`None` when streaming) and the inputs over it,
+/// affine in time there (interpolated from the interval's ends, not looked up in the record per
+/// stage, 7 % of a step). The same for a run and for a state restored at `t_base`, so that it
+/// continues bit for bit; outputs read the record itself ([`inputs_at`]).
+fn stage_inputs(
+    record: &Option<Samples>,
+    ramps: [Ramp; NW],
+    t_base: f64,
+) -> (f64, Option<f64>, impl Fn(f64) -> [f64; NW]) {
+    let (origin, boundary, dt) = match record {
+        Some(rec) => {
+            let dt = rec.dt();
+            let k = floor(t_base / dt + BOUNDARY_SNAP);
+            (k * dt, Some((k + 1.0) * dt), dt)
+        }
+        None => (0.0, None, 1.0),
+    };
+    let w0 = inputs_at(record, ramps, origin);
+    let w1 = boundary.map_or(w0, |b| inputs_at(record, ramps, b));
+    let mut slope = [0.0; NW];
+    for i in 0..NW {
+        slope[i] = (w1[i] - w0[i]) / dt;
+    }
+    // The set inputs are ramps of their own (also when streaming, without a sample interval).
+    for i in RAMPED {
+        slope[i as usize] = ramps[i as usize].rate;
+    }
+    let w = move |t: f64| {
+        let mut w = w0;
+        for i in 0..NW {
+            w[i] += (t - origin) * slope[i];
+        }
+        w
+    };
+    (origin, boundary, w)
 }
 
 /// `x.floor()`; `as` truncation for `x ≥ 0` (the same value, without the libm call that
@@ -923,6 +1091,76 @@ pub fn interpolate(s: &[f64], dt: f64, t: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The ETDRK4 weights: classical RK4's where the rate is 0, the φ functions' closed forms
+    /// elsewhere (to round-off on both sides of the series' range), and the exact solution of
+    /// `P' = λ·(P − P*)` in one step however stiff (`λh` to −10⁴).
+    #[test]
+    fn exponential_weights() {
+        let h = 1e-4;
+        let w = Weights::new(h, &[0.0; 4]);
+        assert_eq!((w.e_half[0], w.q[0]), (1.0, 0.5 * h));
+        for (got, want) in [(w.b1[0], h / 6.0), (w.b23[0], h / 3.0), (w.b4[0], h / 6.0)] {
+            assert!((got - want).abs() < 1e-15 * want, "{got} {want}");
+        }
+        for z in [-1e-6, -0.01, -0.249, -0.251, -1.0, -7.0, -100.0, -1e4] {
+            let w = Weights::new(h, &[z / h, 0.0, 0.0, 0.0]);
+            // Closed forms in f64 lose ≈ ε/|z|³ in φ₃: compared only where they are good to 10⁻¹².
+            if z <= -0.01 {
+                let phi1 = z.exp_m1() / z;
+                let phi2 = (phi1 - 1.0) / z;
+                let phi3 = (phi2 - 0.5) / z;
+                // Relative to the size of the terms that cancel in each weight.
+                let tol = 1e-12f64.max(1e-15 / z.abs().powi(3)) * h * (phi1 + 3.0 * phi2 + 4.0 * phi3);
+                let close = |a: f64, b: f64| (a - b).abs() <= tol;
+                let e = (0.5 * z).exp();
+                assert!((w.e_half[0] - e).abs() <= 1e-12 * e, "z {z}: e_half");
+                assert!(close(w.b1[0], h * (phi1 - 3.0 * phi2 + 4.0 * phi3)), "z {z}: b1");
+                assert!(close(w.b23[0], h * (2.0 * phi2 - 4.0 * phi3)), "z {z}: b23");
+                assert!(close(w.b4[0], h * (4.0 * phi3 - phi2)), "z {z}: b4");
+            }
+            // u' = λ(u − u*) with the weights of one step: f = λ(u − u*), N = −λu* + λ·x = f(x)
+            // at every stage, so u⁺ = x + (b1 + 2·b23 + b4)·f(x) must equal u* + e^z·(x − u*).
+            let (x, target) = (1.0, 3.0);
+            let f = z / h * (x - target);
+            let next = x + (w.b1[0] + 2.0 * w.b23[0] + w.b4[0]) * f;
+            let exact = target + z.exp() * (x - target);
+            assert!((next - exact).abs() < 1e-13, "z {z}: {next} vs {exact}");
+        }
+    }
+
+    /// A chamber in the laminar band of a fully open valve near the stroke end, the stiffest
+    /// state the loop has (`λ ≈ −8.2·10⁴ 1/s`, `λh ≈ −8.2` at `h = 10⁻⁴ s`, where one classical
+    /// RK4 step amplifies an error 150-fold): ten exponential steps of `h_max` follow a 100 times
+    /// finer integration as the chamber leaves the band (the piston accelerates).
+    #[test]
+    fn the_stiff_chamber_mode_is_stable_at_h_max() {
+        let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
+        let d = crate::design::design(&p).unwrap();
+        let cl = ClosedLoop::nonlinear(&p, &d, None);
+        let r = ExpRk4::new(&p, cl, Some(0.002));
+        assert_eq!(r.h, p.h_max, "the chamber pressures no longer bound the step");
+        let (lower, _) = r.cl.actuators();
+        let (ps, _) = lower.supply();
+        let mut x = r.cl.rest();
+        x[State::Xv1 as usize] = 1.0;
+        x[State::U1 as usize] = -0.99 * lower.stroke;
+        x[State::U2 as usize] = x[State::U1 as usize];
+        x[State::Pl1 as usize] = ps - 0.5e-4 * ps;
+        let lambda = r.cl.pressure_decay(&x)[0];
+        assert!(lambda * r.h < -8.0, "λh = {}", lambda * r.h);
+        let w = |_: f64| [0.0; NW];
+        let (mut coarse, mut fine) = (x, x);
+        for k in 0..10 {
+            coarse = r.step(&coarse, k as f64 * r.h, r.h, &w);
+            for j in 0..100 {
+                let h = r.h / 100.0;
+                fine = r.step(&fine, k as f64 * r.h + j as f64 * h, h, &w);
+            }
+            let (pc, pf) = (coarse[State::Pl1 as usize], fine[State::Pl1 as usize]);
+            assert!((pc - pf).abs() < 1e-5 * ps, "step {k}: Pa {pc} Pa, finer {pf} Pa");
+        }
+    }
+
     /// Summing `t += h` drifts off the sample grid by more than `BOUNDARY_SNAP·dt` after ~3·10⁵
     /// samples; steps that end at a sample time must end exactly on it, or every later step cuts
     /// a round-off sliver (and computes new matrix exponentials). And equal steps share one
@@ -930,7 +1168,7 @@ mod tests {
     fn exact(sim: &Simulation) -> &Exact {
         match &sim.engine {
             Engine::Exact(e) => e,
-            Engine::Rk4(_) => panic!("the linear model"),
+            Engine::ExpRk4(_) => panic!("the linear model"),
         }
     }
 
