@@ -64,6 +64,7 @@ pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod records;
+pub mod settings;
 pub mod signal;
 pub mod sim;
 pub mod spectrum;

@@ -2,6 +2,7 @@
 //! description: `documentation/index.html` in the FMU and `docs/INTERFACE.md` in the repository
 //! are the same tables ([`Table`]) written as HTML or as Markdown by one renderer ([`Markup`]).
 
+use crate::Baked;
 use dlst::capacity::{CHECKS, WATCHDOG_FACTOR};
 use dlst::config::Config;
 use dlst::fmi::dlst::DlstFmu;
@@ -103,9 +104,10 @@ fn default_text(vr: u32, access: &Access, model: &mut DlstFmu) -> String {
 }
 
 /// Every variable: name, value reference, causality, unit, default, description. `baked` names
-/// a record baked into the FMU's resources (the default of `signal.file`).
-pub fn variable_table(baked: Option<&str>) -> Table {
-    let mut model = DlstFmu::new(None);
+/// a record baked into the FMU's resources (the default of `signal.file`); `start` holds the
+/// baked start values, marked as such.
+pub fn variable_table(baked: Option<&str>, start: &Baked) -> Table {
+    let mut model = DlstFmu::with_defaults(start.defaults.clone());
     let rows = variables()
         .iter()
         .enumerate()
@@ -114,6 +116,9 @@ pub fn variable_table(baked: Option<&str>) -> Table {
             let default = match (&v.access, baked) {
                 (Access::StringParam { .. }, Some(b)) if v.name == "signal.file" => {
                     format!("\"{b}\" (baked into resources/)")
+                }
+                _ if start.names.contains(&v.name) => {
+                    format!("{} (baked)", default_text(vr, &v.access, &mut model))
                 }
                 _ => default_text(vr, &v.access, &mut model),
             };
@@ -227,7 +232,7 @@ pub fn interface_markdown() -> String {
          ## Input and output derivatives\n\n{derivatives_text}\n\n{derivatives}",
         version = env!("CARGO_PKG_VERSION"),
         enums = md.table(&enumeration_table()),
-        vars = md.table(&variable_table(None)),
+        vars = md.table(&variable_table(None, &Baked::default())),
         checks = md.table(&check_table()),
         derivatives_text = DERIVATIVES_TEXT,
         derivatives = md.table(&derivative_table()),
@@ -245,13 +250,14 @@ fn derivatives_html() -> String {
 }
 
 /// The files of the FMU's `documentation/` folder, as `(path inside documentation/, bytes)`;
-/// `baked` names a record baked into the FMU's resources.
-pub fn files(baked: Option<&str>) -> Vec<(String, Vec<u8>)> {
-    vec![("index.html".into(), index(baked).into_bytes()), (SCHEMATIC_PATH.into(), SCHEMATIC.to_vec())]
+/// `baked` names a record baked into the FMU's resources, `start` holds the baked start values.
+pub fn files(baked: Option<&str>, start: &Baked) -> Vec<(String, Vec<u8>)> {
+    vec![("index.html".into(), index(baked, start).into_bytes()), (SCHEMATIC_PATH.into(), SCHEMATIC.to_vec())]
 }
 
-/// The page; `baked` names a record baked into the FMU's resources.
-pub fn index(baked: Option<&str>) -> String {
+/// The page; `baked` names a record baked into the FMU's resources, `start` holds the baked
+/// start values.
+pub fn index(baked: Option<&str>, start: &Baked) -> String {
     let html = Markup::Html;
     let defaults = Config::default();
     let excitation = match baked {
@@ -383,7 +389,7 @@ initialisation mode on. Licence: MIT OR Apache-2.0.</p>
         c = defaults.signal.compression,
         checks = html.table(&check_table()),
         enums = html.table(&enumeration_table()),
-        vars = html.table(&variable_table(baked)),
+        vars = html.table(&variable_table(baked, start)),
         derivatives_text = derivatives_html(),
         derivatives = html.table(&derivative_table()),
     )

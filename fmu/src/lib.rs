@@ -5,9 +5,10 @@
 pub mod documentation;
 
 use dlst::config::Config;
-use dlst::fmi::dlst::BAKED_MOTION_FILE;
-use dlst::fmi::variables::{description, guid, MODEL_IDENTIFIER};
+use dlst::fmi::dlst::{parse_baked_parameters, BAKED_MOTION_FILE, BAKED_PARAMETERS_FILE};
+use dlst::fmi::variables::{by_name, description, guid_of, MODEL_IDENTIFIER};
 use dlst::records::read_record;
+use dlst::settings::{apply, value_text, Setting};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -91,23 +92,70 @@ pub struct Package<'a> {
     pub library: &'a Path,
     /// A record to bake into `resources/` as the default of `signal.file`.
     pub motion: Option<&'a Path>,
+    /// Start values to bake in (`--set NAME=VALUE`, [`Baked::new`]).
+    pub baked: &'a Baked,
     /// The `.fmu` to write.
     pub out: &'a Path,
 }
 
-/// The model description (XML) for the FMU's defaults: the built-in record, or `motion` baked in.
-pub fn model_description_xml(motion: Option<&Path>) -> Result<String, String> {
-    let mut defaults = Config::default();
+/// Start values baked into the FMU: the model description's `start` values, its GUID and the
+/// FMU's own defaults ([`BAKED_PARAMETERS_FILE`]) are all written from [`Baked::defaults`].
+#[derive(Clone, Debug, Default)]
+pub struct Baked {
+    /// The built-in defaults with the baked values applied.
+    pub defaults: Config,
+    /// The baked parameters, in the order given.
+    pub names: Vec<String>,
+}
+
+impl Baked {
+    /// Parses and checks `settings` as the FMU's `fmi2Set*` would: unknown names (with the
+    /// closest ones), variables that are no parameter, values that are no number or item, and
+    /// out-of-range values are refused.
+    pub fn new(settings: &[Setting]) -> Result<Baked, String> {
+        let mut defaults = Config::default();
+        apply(&mut defaults, settings, "the FMU's documentation/index.html lists them all")?;
+        if let Some(s) = settings.iter().find(|s| s.value.contains(['\n', '\r'])) {
+            return Err(format!("{}: a baked value is one line", s.origin));
+        }
+        defaults.validate()?;
+        Ok(Baked { defaults, names: settings.iter().map(|s| s.name.clone()).collect() })
+    }
+
+    /// The content of [`BAKED_PARAMETERS_FILE`]: one `NAME=VALUE` line per baked parameter,
+    /// `None` without any.
+    pub fn file_text(&self) -> Option<String> {
+        (!self.names.is_empty()).then(|| {
+            self.names
+                .iter()
+                .filter_map(|n| by_name(n).and_then(|(_, v)| value_text(v, &self.defaults)))
+                .zip(&self.names)
+                .map(|(value, name)| format!("{name}={value}\n"))
+                .collect()
+        })
+    }
+}
+
+/// The model description (XML) for the FMU's defaults: the built-in record, or `motion` baked
+/// in, and the `baked` start values. Its GUID is that of the baked start values ([`guid_of`]).
+pub fn model_description_xml(motion: Option<&Path>, baked: &Baked) -> Result<String, String> {
+    let mut defaults = baked.defaults.clone();
+    let guid = guid_of(&defaults);
     let stop = match motion {
         None => defaults.builtin_duration(),
         Some(path) => {
+            if !defaults.record.file.is_empty() {
+                return Err(
+                    "signal.file is given twice: bake the record with --motion or set signal.file, not both".into()
+                );
+            }
             let record = read_record(path, None).map_err(|e| e.to_string())?;
             defaults.record.file = baked_name(path)?;
             record.duration() / defaults.signal.compression
         }
     };
     let mut md = description(&defaults, stop);
-    md.guid = guid().to_string();
+    md.guid = guid;
     md.to_xml().map_err(|e| e.to_string())
 }
 
@@ -120,7 +168,7 @@ fn baked_name(path: &Path) -> Result<String, String> {
 
 /// Writes the `.fmu`.
 pub fn package(p: &Package) -> Result<(), String> {
-    let xml = model_description_xml(p.motion)?;
+    let xml = model_description_xml(p.motion, p.baked)?;
     let binary = std::fs::read(p.library).map_err(|e| format!("{}: {e}", p.library.display()))?;
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
@@ -128,7 +176,7 @@ pub fn package(p: &Package) -> Result<(), String> {
     ];
     let baked = p.motion.map(baked_name).transpose()?;
     entries.extend(
-        documentation::files(baked.as_deref())
+        documentation::files(baked.as_deref(), p.baked)
             .into_iter()
             .map(|(path, bytes)| (format!("documentation/{path}"), bytes)),
     );
@@ -137,6 +185,15 @@ pub fn package(p: &Package) -> Result<(), String> {
         let bytes = std::fs::read(motion).map_err(|e| format!("{}: {e}", motion.display()))?;
         entries.push((format!("resources/{name}"), bytes));
         entries.push((format!("resources/{BAKED_MOTION_FILE}"), format!("{name}\n").into_bytes()));
+    }
+    if let Some(text) = p.baked.file_text() {
+        // Read back as the FMU reads it, so a value that would not survive the trip is caught here.
+        let mut check = Config::default();
+        apply(&mut check, &parse_baked_parameters(&text)?, "")?;
+        if check != p.baked.defaults {
+            return Err(format!("the baked start values do not read back as written:\n{text}"));
+        }
+        entries.push((format!("resources/{BAKED_PARAMETERS_FILE}"), text.into_bytes()));
     }
     if let Some(dir) = p.out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;

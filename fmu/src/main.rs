@@ -1,15 +1,18 @@
-//! `cargo run --release -p dlst-fmu -- [--motion FILE] [--out DLST.fmu] [--library libdlst.so]`
+//! `cargo run --release -p dlst-fmu -- [--motion FILE] [--set NAME=VALUE]... [--out DLST.fmu] [--library libdlst.so]`
 //!
 //! Builds the FMU binary (unless `--library` names one) and writes the `.fmu`.
 
-use dlst_fmu::{build_cdylib, package, workspace_root, Package};
+use dlst::settings::parse_set;
+use dlst_fmu::{build_cdylib, package, workspace_root, Baked, Package};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: dlst-fmu [--motion FILE] [--out PATH] [--library PATH]
-  --motion FILE   bake a record (.AT2 or CSV) into resources/ as the default signal.file
-  --out PATH      where to write the FMU (default: target/fmu/DLST.fmu)
-  --library PATH  package this libdlst.so instead of building it";
+const USAGE: &str = "usage: dlst-fmu [--motion FILE] [--set NAME=VALUE]... [--out PATH] [--library PATH]
+  --motion FILE     bake a record (.AT2 or CSV) into resources/ as the default signal.file
+  --set NAME=VALUE  bake a parameter's start value (repeatable; e.g. layout=EHST, m2=20000): the
+                    modelDescription.xml start and the FMU's default when the master sets nothing
+  --out PATH        where to write the FMU (default: target/fmu/DLST.fmu)
+  --library PATH    package this libdlst.so instead of building it";
 
 fn main() -> ExitCode {
     match run() {
@@ -28,6 +31,7 @@ fn run() -> Result<PathBuf, String> {
     let mut motion = None;
     let mut out = workspace_root().join("target/fmu/DLST.fmu");
     let mut library = None;
+    let mut settings = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{arg} needs a value\n{USAGE}"));
@@ -35,6 +39,7 @@ fn run() -> Result<PathBuf, String> {
             "--motion" => motion = Some(PathBuf::from(value()?)),
             "--out" => out = PathBuf::from(value()?),
             "--library" => library = Some(PathBuf::from(value()?)),
+            "--set" => settings.push(parse_set(&value()?)?),
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -42,10 +47,12 @@ fn run() -> Result<PathBuf, String> {
             _ => return Err(format!("unknown option {arg}\n{USAGE}")),
         }
     }
+    // Checked before the (long) build of the binary.
+    let baked = Baked::new(&settings)?;
     let library = match library {
         Some(l) => l,
         None => build_cdylib()?,
     };
-    package(&Package { library: &library, motion: motion.as_deref(), out: &out })?;
+    package(&Package { library: &library, motion: motion.as_deref(), baked: &baked, out: &out })?;
     Ok(out)
 }

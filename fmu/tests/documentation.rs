@@ -7,7 +7,7 @@
 //! --test documentation`.
 
 use dlst_fmu::documentation::{files, interface_markdown};
-use dlst_fmu::{model_description_xml, workspace_root};
+use dlst_fmu::{model_description_xml, workspace_root, Baked};
 use std::path::{Path, PathBuf};
 
 include!("../../tests/common/user_text.rs");
@@ -114,9 +114,9 @@ fn readme_and_docs_name_no_local_folders_and_their_links_resolve() {
 
 #[test]
 fn the_fmu_documentation_names_no_local_folders_and_its_links_resolve() {
-    let xml = model_description_xml(None).unwrap();
+    let xml = model_description_xml(None, &Baked::default()).unwrap();
     let mut problems = local_reference_problems("modelDescription.xml", &xml);
-    let docs = files(None);
+    let docs = files(None, &Baked::default());
     let names: Vec<&str> = docs.iter().map(|(n, _)| n.as_str()).collect();
     for (name, bytes) in &docs {
         let Ok(text) = std::str::from_utf8(bytes) else { continue };

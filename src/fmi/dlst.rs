@@ -15,7 +15,7 @@
 //! `fmi2Reset` clears them.
 
 use super::bytes::Reader;
-use super::variables::{by_vr, choice_param, guid, mirror_name, variables, Access, InputSlot};
+use super::variables::{by_vr, choice_param, guid, guid_of, mirror_name, variables, Access, InputSlot};
 use super::{Capabilities, Experiment, Message, Model, StepError, VarInfo, VarType};
 use crate::capacity::{Monitor, Peaks};
 use crate::case::UNSTABLE_REMEDIES;
@@ -24,8 +24,10 @@ use crate::eng::eng;
 use crate::files::read_short_text;
 use crate::plant::{Rate, NX, OUTPUTS};
 use crate::records::{Fingerprint, G};
+use crate::settings::{apply, Setting};
 use crate::sim::Ramp;
 use model_description::default_initial;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -46,6 +48,48 @@ fn baked_motion(resources: &Path) -> Result<Option<String>, String> {
     let name = read_short_text(&path, MAX_BAKED_NAME_BYTES)
         .map_err(|e| format!("{} (the FMU's default signal.file): {e}", path.display()))?;
     Ok(Some(name.trim().to_string()))
+}
+
+/// Name of the file in `resources/` with the start values baked into the FMU by the packager
+/// (`dlst-fmu --set NAME=VALUE`): one `NAME=VALUE` line per parameter, parsed by
+/// [`crate::settings`] and written by [`crate::settings::value_text`]. The packager writes the
+/// model description's `start` values and its GUID ([`guid_of`]) from the same set, so the XML
+/// and the FMU's own defaults are one fact.
+pub const BAKED_PARAMETERS_FILE: &str = "default_parameters.txt";
+
+/// Largest [`BAKED_PARAMETERS_FILE`] read, bytes: far more than one line per parameter.
+const MAX_BAKED_PARAMETERS_BYTES: u64 = 64 * 1024;
+
+/// The settings of a [`BAKED_PARAMETERS_FILE`]'s text: `NAME=VALUE` lines; blank lines are
+/// skipped.
+pub fn parse_baked_parameters(text: &str) -> Result<Vec<Setting>, String> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty())
+        .map(|(i, line)| {
+            let origin = format!("line {} \"{}\"", i + 1, line.trim());
+            match line.split_once('=') {
+                Some((name, value)) if !name.trim().is_empty() => Ok(Setting::new(name.trim(), value.trim(), origin)),
+                _ => Err(format!("{origin} is not NAME=VALUE")),
+            }
+        })
+        .collect()
+}
+
+/// The defaults of an FMU with these resources: the built-in ones with the start values baked
+/// into `resources` ([`BAKED_PARAMETERS_FILE`]) applied, and checked as `fmi2Set*` checks
+/// them. Read only if the file is a short regular file (`fmi2Instantiate` reads it).
+pub fn baked_defaults(resources: Option<&Path>) -> Result<Config, String> {
+    let mut config = Config::default();
+    let Some(path) = resources.map(|r| r.join(BAKED_PARAMETERS_FILE)).filter(|p| p.exists()) else {
+        return Ok(config);
+    };
+    let context = |e: String| format!("{} (the FMU's baked start values): {e}", path.display());
+    let text = read_short_text(&path, MAX_BAKED_PARAMETERS_BYTES).map_err(|e| context(e.to_string()))?;
+    let settings = parse_baked_parameters(&text).map_err(context)?;
+    apply(&mut config, &settings, "").map_err(context)?;
+    config.validate().map_err(context)?;
+    Ok(config)
 }
 
 /// The record a configuration plays, for the log.
@@ -116,6 +160,10 @@ pub struct DlstFmu {
     /// Why the baked default of `signal.file` could not be read ([`baked_motion`]), reported by
     /// the initialisation that would use it (making the instance cannot fail).
     baked_error: Option<String>,
+    /// Why the baked start values could not be read ([`baked_defaults`]; `fmi2Instantiate`
+    /// refuses such an FMU, so only a file changed before `fmi2Reset`), reported by the
+    /// initialisation.
+    baked_parameters_error: Option<String>,
     /// The last code set through each Enumeration parameter (`[0]`) and through its Integer
     /// mirror (`[1]`), by the Enumeration's value reference, since instantiation or reset. Both hold
     /// one value (the one set last), but two different codes mean that the importer meant two
@@ -124,6 +172,11 @@ pub struct DlstFmu {
 }
 
 impl DlstFmu {
+    /// A model whose defaults are `defaults` (the packager documents baked start values with it).
+    pub fn with_defaults(defaults: Config) -> Self {
+        DlstFmu { config: defaults, ..Self::new(None) }
+    }
+
     /// The prepared state, computed on first use after a parameter change.
     #[inline]
     fn prepared(&mut self) -> Result<&mut Prepared, String> {
@@ -135,6 +188,9 @@ impl DlstFmu {
 
     #[cold]
     fn prepare_now(&mut self) -> Result<(), String> {
+        if let Some(e) = &self.baked_parameters_error {
+            return Err(e.clone());
+        }
         if let Some(e) = self.baked_error.as_ref().filter(|_| self.config.record.file.is_empty()) {
             return Err(e.clone());
         }
@@ -272,8 +328,20 @@ impl Model for DlstFmu {
 
     const CAPABILITIES: Capabilities = super::variables::CAPABILITIES;
 
+    /// The GUID of the built-in interface, or, with baked start values, that of the model
+    /// description the packager wrote for them ([`guid_of`]).
+    fn declared_guid(resources: Option<&Path>) -> Result<Cow<'static, str>, String> {
+        match resources.map(|r| r.join(BAKED_PARAMETERS_FILE)).filter(|p| p.exists()) {
+            None => Ok(Cow::Borrowed(guid())),
+            Some(_) => Ok(Cow::Owned(guid_of(&baked_defaults(resources)?))),
+        }
+    }
+
     fn new(resources: Option<PathBuf>) -> Self {
-        let mut config = Config::default();
+        let (mut config, baked_parameters_error) = match baked_defaults(resources.as_deref()) {
+            Ok(c) => (c, None),
+            Err(e) => (Config::default(), Some(e)),
+        };
         let mut baked_error = None;
         match resources.as_deref().map(baked_motion) {
             Some(Ok(Some(name))) => config.record.file = name,
@@ -292,6 +360,7 @@ impl Model for DlstFmu {
             rate_set: [false; 2],
             peaks,
             baked_error,
+            baked_parameters_error,
             choices_set: Vec::new(),
         }
     }
@@ -608,6 +677,7 @@ impl Model for DlstFmu {
             rate_set,
             peaks,
             baked_error: None,
+            baked_parameters_error: None,
             // Not serialised: each parameter has one value, which the state carries.
             choices_set: Vec::new(),
         };

@@ -139,18 +139,24 @@ unsafe fn try_instantiate<M: Model>(
         refuse(&format!("fmuType {fmu_type} is not fmi2CoSimulation: this FMU is Co-Simulation only"));
         return None;
     }
-    let guid = cstr(guid).map(CStr::to_string_lossy);
-    if guid.as_deref() != Some(M::guid()) {
-        let given = guid.as_deref().unwrap_or("NULL");
-        let ours = M::guid();
-        refuse(&format!("fmuGUID '{given}' is not this binary's '{ours}' (XML and binary differ)"));
-        return None;
-    }
     let location = cstr(location).map(CStr::to_string_lossy);
     let resources = uri::resource_dir(location.as_deref()).unwrap_or_else(|e| {
         log(fmi2Warning, Category::StatusWarning, &format!("fmuResourceLocation: {e}; continuing without resources"));
         None
     });
+    let ours = match M::declared_guid(resources.as_deref()) {
+        Ok(g) => g,
+        Err(e) => {
+            refuse(&e);
+            return None;
+        }
+    };
+    let guid = cstr(guid).map(CStr::to_string_lossy);
+    if guid.as_deref() != Some(&*ours) {
+        let given = guid.as_deref().unwrap_or("NULL");
+        refuse(&format!("fmuGUID '{given}' is not this binary's '{ours}' (XML and binary differ)"));
+        return None;
+    }
     Some(Instance::new(name, callbacks, resources, logging_on != fmi2False))
 }
 

@@ -34,7 +34,7 @@ pub mod variables;
 pub use instance::{Instance, LOG_CATEGORIES};
 pub use state::{Func, State};
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The FMI base type of a value reference: each type has its own value-reference space.
 /// Enumeration variables go through the Integer API.
@@ -114,8 +114,14 @@ pub enum Message {
 /// `exit_initialization` and `do_step` (and any panic) it means the computation failed
 /// and the instance goes to `Error`.
 pub trait Model: Clone + Send + 'static {
-    /// Must equal the `guid` attribute of the FMU's `modelDescription.xml`.
+    /// The GUID of the binary's built-in interface (also the one in serialised FMU states).
     fn guid() -> &'static str;
+    /// Must equal the `guid` attribute of the `modelDescription.xml` of the FMU whose resources are
+    /// `resources` (files there can change the description, e.g. baked start values); an error
+    /// refuses `fmi2Instantiate` with that message.
+    fn declared_guid(_resources: Option<&Path>) -> Result<std::borrow::Cow<'static, str>, String> {
+        Ok(Self::guid().into())
+    }
     /// The optional capabilities the model provides.
     const CAPABILITIES: Capabilities;
     /// The model with its default values, not yet initialised (also used by `fmi2Reset`).

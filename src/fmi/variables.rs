@@ -746,15 +746,19 @@ fn model_structure(model_variables: &[ScalarVariable]) -> ModelStructure {
     structure
 }
 
-/// The GUID the binary checks at instantiation: the content hash of the description of the
-/// built-in interface (built-in defaults, built-in record's duration). A record baked into the
-/// FMU by the packager changes only start values and the default experiment, which are settings
-/// of the experiment, not of the interface, so it keeps this GUID.
+/// The GUID the binary checks at instantiation of an FMU without baked start values: that of
+/// the built-in interface ([`guid_of`] the built-in defaults).
 pub fn guid() -> &'static str {
     static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(|| {
-        let defaults = Config::default();
-        let mut md = description(&defaults, defaults.builtin_duration());
-        md.set_guid_from_content().expect("the built-in model description is valid").to_string()
-    })
+    GUID.get_or_init(|| guid_of(&Config::default()))
+}
+
+/// The GUID of the model description with the start values of `defaults`: its content hash, with
+/// the built-in record's duration as the stop time. Start values baked by the packager's `--set`
+/// change it (an importer that caches an FMU by its GUID must not mix two differently configured
+/// FMUs); a record baked by `--motion` changes only `signal.file` and the default experiment, and
+/// it is hashed without them (`defaults` here never holds the baked record's name).
+pub fn guid_of(defaults: &Config) -> String {
+    let mut md = description(defaults, defaults.builtin_duration());
+    md.set_guid_from_content().expect("a model description of valid parameters is valid").to_string()
 }

@@ -8,7 +8,7 @@
 //!   a missing record prints a "skipped: …" line and the test returns, unless `CI=true`.
 #![allow(dead_code)] // each test file uses only some of the helpers
 
-use dlst_fmu::{build_cdylib, package, workspace_root, Package};
+use dlst_fmu::{build_cdylib, package, workspace_root, Baked, Package};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, FmuState, InstanceCS};
 use fmi::fmi2::schema::{Causality, ScalarVariable, ScalarVariableElement};
@@ -39,7 +39,8 @@ pub fn fmu() -> &'static Fmi2Import {
     IMPORT.get_or_init(|| {
         let library = build_cdylib().expect("build the FMU binary");
         let out = fmu_path();
-        package(&Package { library: &library, motion: None, out: &out }).expect("package DLST.fmu");
+        package(&Package { library: &library, motion: None, baked: &Baked::default(), out: &out })
+            .expect("package DLST.fmu");
         fmi::import::from_path(&out).unwrap_or_else(|e| panic!("import {}: {e}", out.display()))
     })
 }
