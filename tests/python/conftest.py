@@ -17,6 +17,7 @@ import re
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import fmpy
@@ -74,6 +75,36 @@ def fmu(tmp_path_factory) -> Path:
     copy = tmp_path_factory.mktemp("fmu") / "DLST.fmu"
     shutil.copyfile(source, copy)
     return copy
+
+
+# Start values baked into FMUs by the packager's `--set` (the `baked_fmus` fixture): the
+# configurations the FMU Compliance Checker cannot set itself, and one of Reals, a Boolean and an
+# Integer to check that every type is baked to the bit.
+BAKED_CASES = {
+    "EHST": {"layout": 1},
+    "strategy 2": {"strategy": 2},
+    "nonlinear": {"hydraulics": 2},
+    "types": {"m2": 12345.678901234567, "isolation.zeta": 0.1, "baseCompensation": "false", "signal.seed": 3},
+}
+
+
+def packager_args(values: dict) -> list:
+    return [a for name, value in values.items() for a in ("--set", f"{name}={value}")]
+
+
+@pytest.fixture(scope="session")
+def baked_fmus(fmu, tmp_path_factory) -> dict:
+    """case of BAKED_CASES → an FMU packaged with those `--set` start values, around the session
+    FMU's own binary (`--library`), so the binary is built once."""
+    d = tmp_path_factory.mktemp("baked")
+    library = d / "DLST.so"
+    with zipfile.ZipFile(fmu) as z:
+        library.write_bytes(z.read("binaries/linux64/DLST.so"))
+    out = {}
+    for case, values in BAKED_CASES.items():
+        out[case] = d / f"{case.replace(' ', '_')}.fmu"
+        run_packager("--library", str(library), "--out", str(out[case]), *packager_args(values))
+    return out
 
 
 @pytest.fixture(scope="session")

@@ -1,11 +1,12 @@
 """FMI 2.0 conformance of DLST.fmu as a file: three independent checkers, the zip layout, and the
-public interface of docs/INTERFACE.md (names, causalities, units), plus the packager's `--motion` baking.
+public interface of docs/INTERFACE.md (names, causalities, units), plus the packager's `--motion` and
+`--set` baking.
 
 Independent tools catch different mistakes: fmpy checks the description's semantics, fmutool its
 own rule set, and the XSD the raw XML that both of them parse leniently. The FMU Compliance
 Checker and Reference-FMUs' fmusim then run the FMU as third-party masters, and fmutool's
 fmucontainer wraps it in a container FMU whose own binary sets its start values and steps it (the
-nonlinear model too; fmuCheck sets no parameters, so it runs the default only).
+nonlinear model too; fmuCheck sets no parameters, so it runs FMUs with start values baked in).
 """
 
 import re
@@ -18,10 +19,12 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from conftest import REPO, TAFT, at2_header, default_compression, is_ci, run_packager
+from conftest import (BAKED_CASES, REPO, TAFT, LogRecorder, at2_header, default_compression, is_ci, packager_args,
+                      run_packager)
 from project import fmi_checkers_dir
 
 # SI exponents (kg, m, s) of the units docs/INTERFACE.md / docs/MODEL.md §7 state; "1" = dimensionless.
@@ -151,6 +154,87 @@ def test_motion_baking(fmu, taft, tmp_path):
         np.testing.assert_array_equal(r[name], plain[name], err_msg=name)
 
 
+def fmi_get(slave: FMU2Slave, v):
+    """A variable's value right after instantiation, with the FMI getter of its type."""
+    get = {"Real": slave.getReal, "Integer": slave.getInteger, "Enumeration": slave.getInteger,
+           "Boolean": slave.getBoolean, "String": slave.getString}[v.type]
+    value = get([v.valueReference])[0]
+    return value.decode() if isinstance(value, bytes) else value
+
+
+def start_of(v):
+    """fmpy's start value of `v`, as the type of its FMI getter."""
+    return {"Real": float, "Integer": int, "Enumeration": int, "String": str}.get(
+        v.type, lambda s: s in (True, "true", "1"))(v.start)
+
+
+@pytest.mark.parametrize("case", BAKED_CASES)
+def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
+    """`--set` bakes start values: for each, the description's `start` is what the FMU returns right
+    after instantiation (one fact); the GUID is another than the plain FMU's; and a default run of
+    the baked FMU is the plain FMU's run with those start values, to the bit."""
+    baked = baked_fmus[case]
+    assert validate_fmu(str(baked)) == []
+    bmd = fmpy.read_model_description(str(baked))
+    assert bmd.guid != md.guid
+    plain_start = {v.name: v.start for v in md.modelVariables}
+    unzipped = fmpy.extract(str(baked), unzipdir=str(tmp_path / "unzipped"))
+    slave = FMU2Slave(guid=bmd.guid, unzipDirectory=unzipped, modelIdentifier="DLST", instanceName="baked")
+    slave.instantiate()
+    try:
+        for v in bmd.modelVariables:
+            if v.name in BAKED_CASES[case]:
+                assert v.start != plain_start[v.name], v.name
+            if v.causality == "parameter":
+                assert fmi_get(slave, v) == start_of(v), v.name
+    finally:
+        slave.freeInstance()
+    out = ["table.a", "lower.u", "upper.u", "ref.a"]
+    r = fmpy.simulate_fmu(str(baked), output=out, stop_time=STOP, output_interval=H)
+    plain = fmpy.simulate_fmu(str(fmu), start_values=BAKED_CASES[case], output=out, stop_time=STOP, output_interval=H)
+    for name in out:
+        np.testing.assert_array_equal(r[name], plain[name], err_msg=name)
+
+
+@pytest.mark.parametrize("values, needles", [
+    ({"lower.strok": 0.5}, ["unknown parameter \"lower.strok\"", "did you mean lower.stroke"]),
+    ({"table.a": 1}, ["table.a is an output, not a settable parameter"]),
+    ({"signal.duration": 1}, ["signal.duration is a calculated parameter"]),
+    ({"hydraulics.code": 2}, ["set hydraulics=2"]),
+    ({"layout": "tripod"}, ["\"tripod\" is not one of 1 (EHST), 2 (DLST)"]),
+    ({"m2": -5}, ["m2", "kg"]),
+    ({"m2": 1, "m2 ": 2}, ["given twice"]),
+], ids=["unknown", "output", "calculated", "mirror", "item", "range", "twice"])
+def test_set_baking_refuses_what_the_fmu_would_refuse(tmp_path, values, needles):
+    """The packager checks baked values as fmi2Set* does, before building anything: an exit code
+    other than 0, no FMU, and the reason."""
+    out = tmp_path / "refused.fmu"
+    cmd = ["cargo", "run", "--release", "-q", "-p", "dlst-fmu", "--", "--out", str(out), *packager_args(values)]
+    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=3600)
+    assert p.returncode != 0 and not out.exists(), p.stderr
+    for needle in needles:
+        assert needle in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("layout=EHST\nnonsense\n", "line 2 \"nonsense\" is not NAME=VALUE"),
+    ("m2=-5\n", "m2"),
+    ("\x00\xff\xfe binary", "default_parameters.txt"),
+], ids=["malformed", "out of range", "foreign"])
+def test_a_broken_baked_parameters_file_refuses_instantiation(baked_fmus, tmp_path, text, needle):
+    """A malformed or foreign resources/default_parameters.txt: fmi2Instantiate returns NULL and logs
+    why (never a crash)."""
+    unzipped = Path(fmpy.extract(str(baked_fmus["EHST"]), unzipdir=str(tmp_path / "unzipped")))
+    (unzipped / "resources" / "default_parameters.txt").write_bytes(text.encode("latin-1"))
+    bmd = fmpy.read_model_description(str(unzipped / "modelDescription.xml"))
+    log = LogRecorder()
+    slave = FMU2Slave(guid=bmd.guid, unzipDirectory=str(unzipped), modelIdentifier="DLST", instanceName="broken")
+    with pytest.raises(Exception):
+        slave.instantiate(callbacks=log.callbacks)
+    errors = log.with_status(3)
+    assert any("fmi2Instantiate" in m and needle in m for m in errors), log.messages
+
+
 # --------------------------------------------------------------------------- external importers
 # The FMU Compliance Checker (fmuCheck) and Reference-FMUs' fmusim run the packaged FMU as
 # third-party masters: no warning, no error, and at every output time the values fmpy computes.
@@ -200,11 +284,14 @@ def assert_same_values_as_fmpy(csv: Path, reference, what: str):
         np.testing.assert_allclose(rows[name], ref, rtol=1e-9, atol=1e-9 * scale, err_msg=f"{what}: {name}")
 
 
-@pytest.mark.parametrize("with_input", [False, True], ids=["default", "input F_ext"])
-def test_fmu_compliance_checker_simulates_without_warnings_like_fmpy(fmu, tmp_path, with_input):
+@pytest.mark.parametrize("with_input", [False, True], ids=["", "input F_ext"])
+@pytest.mark.parametrize("case", ["default", "EHST", "strategy 2", "nonlinear"])
+def test_fmu_compliance_checker_simulates_without_warnings_like_fmpy(request, tmp_path, case, with_input):
     """fmuCheck cannot set parameters (it applies no start values, and sets its `-i` columns at
-    every step): the default configuration, with and without an input file for F_ext (which it
-    sets already in Instantiated, before fmi2SetupExperiment)."""
+    every step, where a parameter is refused after initialisation): the default configuration,
+    and the others baked into the FMU as start values (`--set`), each with and without an input
+    file for F_ext (which it sets already in Instantiated, before fmi2SetupExperiment)."""
+    fmu = request.getfixturevalue("fmu") if case == "default" else request.getfixturevalue("baked_fmus")[case]
     out, log = tmp_path / "out.csv", tmp_path / "log.txt"
     cmd = [str(checker("fmuCheck.linux64")), "-h", repr(H), "-s", repr(STOP), "-o", str(out), "-e", str(log),
            "-l", "3"]
