@@ -155,7 +155,7 @@ def test_motion_baking(fmu, taft, tmp_path):
 
 
 def fmi_get(slave: FMU2Slave, v):
-    """A variable's value right after instantiation, with the FMI getter of its type."""
+    """A variable's value, with the FMI getter of its type."""
     get = {"Real": slave.getReal, "Integer": slave.getInteger, "Enumeration": slave.getInteger,
            "Boolean": slave.getBoolean, "String": slave.getString}[v.type]
     value = get([v.valueReference])[0]
@@ -170,8 +170,8 @@ def start_of(v):
 
 @pytest.mark.parametrize("case", BAKED_CASES)
 def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
-    """`--set` bakes start values: for each, the description's `start` is what the FMU returns right
-    after instantiation (one fact); the GUID is another than the plain FMU's; and a default run of
+    """`--set` bakes start values: for every parameter, the description's `start` is what the FMU
+    returns when nothing was set (in Initialization Mode, the first state its getters are allowed in); the GUID is another than the plain FMU's; and a default run of
     the baked FMU is the plain FMU's run with those start values, to the bit."""
     baked = baked_fmus[case]
     assert validate_fmu(str(baked)) == []
@@ -182,6 +182,9 @@ def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
     slave = FMU2Slave(guid=bmd.guid, unzipDirectory=unzipped, modelIdentifier="DLST", instanceName="baked")
     slave.instantiate()
     try:
+        # The getters are allowed from Initialization Mode on; nothing is set before it.
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
         for v in bmd.modelVariables:
             if v.name in BAKED_CASES[case]:
                 assert v.start != plain_start[v.name], v.name
@@ -202,7 +205,7 @@ def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
     ({"signal.duration": 1}, ["signal.duration is a calculated parameter"]),
     ({"hydraulics.code": 2}, ["set hydraulics=2"]),
     ({"layout": "tripod"}, ["\"tripod\" is not one of 1 (EHST), 2 (DLST)"]),
-    ({"m2": -5}, ["m2", "kg"]),
+    ({"m2": -5}, ["m2 = -5", "must be positive"]),
     ({"m2": 1, "m2 ": 2}, ["given twice"]),
 ], ids=["unknown", "output", "calculated", "mirror", "item", "range", "twice"])
 def test_set_baking_refuses_what_the_fmu_would_refuse(tmp_path, values, needles):
