@@ -4,7 +4,8 @@
 
 pub mod documentation;
 
-use dlst::config::Config;
+use dlst::case::UNSTABLE_REMEDIES;
+use dlst::config::{prepare, Config};
 use dlst::fmi::dlst::{parse_baked_parameters, BAKED_MOTION_FILE, BAKED_PARAMETERS_FILE};
 use dlst::fmi::variables::{by_name, description, guid_of, MODEL_IDENTIFIER};
 use dlst::records::read_record;
@@ -111,7 +112,8 @@ pub struct Baked {
 impl Baked {
     /// Parses and checks `settings` as the FMU's `fmi2Set*` would: unknown names (with the
     /// closest ones), variables that are no parameter, values that are no number or item, and
-    /// out-of-range values are refused.
+    /// out-of-range values are refused, and so are values the controllers cannot be designed for
+    /// (the FMU could never initialise by default); an unstable loop is warned about.
     pub fn new(settings: &[Setting]) -> Result<Baked, String> {
         let mut defaults = Config::default();
         apply(&mut defaults, settings, "the FMU's documentation/index.html lists them all")?;
@@ -119,6 +121,22 @@ impl Baked {
             return Err(format!("{}: a baked value is one line", s.origin));
         }
         defaults.validate()?;
+        if !settings.is_empty() {
+            // The design from the baked values, as fmi2ExitInitializationMode makes it (the record,
+            // built-in here, only sets the reference, not the design).
+            let mut probe = defaults.clone();
+            probe.record.file.clear();
+            let p = prepare(&probe, None)
+                .map_err(|e| format!("with the baked start values the FMU could not initialise: {e}"))?;
+            if p.max_real_part >= 0.0 {
+                eprintln!(
+                    "dlst-fmu: warning: with the baked start values the coupled closed loop is unstable (largest \
+                     eigenvalue real part {:.4} 1/s); the FMU warns at initialisation and its runs stop when the \
+                     response leaves physical bounds; {UNSTABLE_REMEDIES}",
+                    p.max_real_part
+                );
+            }
+        }
         Ok(Baked { defaults, names: settings.iter().map(|s| s.name.clone()).collect() })
     }
 

@@ -207,10 +207,12 @@ def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
     ({"layout": "tripod"}, ["\"tripod\" is not one of 1 (EHST), 2 (DLST)"]),
     ({"m2": -5}, ["m2 = -5", "must be positive"]),
     ({"m2": 1, "m2 ": 2}, ["given twice"]),
-], ids=["unknown", "output", "calculated", "mirror", "item", "range", "twice"])
+    ({"tvc.omega_a": 1e6}, ["could not initialise", "TVC design of the lower table is infeasible"]),
+], ids=["unknown", "output", "calculated", "mirror", "item", "range", "twice", "design"])
 def test_set_baking_refuses_what_the_fmu_would_refuse(tmp_path, values, needles):
-    """The packager checks baked values as fmi2Set* does, before building anything: an exit code
-    other than 0, no FMU, and the reason."""
+    """The packager checks baked values as fmi2Set* does, and designs the controllers for them as
+    initialisation would, before building anything: an exit code other than 0, no FMU, and the
+    reason."""
     out = tmp_path / "refused.fmu"
     cmd = ["cargo", "run", "--release", "-q", "-p", "dlst-fmu", "--", "--out", str(out), *packager_args(values)]
     p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=3600)
