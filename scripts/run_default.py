@@ -1,4 +1,5 @@
-"""Simulate DLST.fmu through fmpy, print the tracking metrics, plot target vs achieved motion.
+"""Simulate DLST.fmu through fmpy, print the tracking metrics, plot target vs achieved motion and
+the response spectra.
 
     .venv/bin/python scripts/run_default.py --fmu target/fmu/DLST.fmu [--cli target/release/dlst]
         [--set NAME=VALUE ...] [--png out/default.png]
@@ -6,13 +7,16 @@
 Without --set, the FMU runs its built-in default: the synthetic Kanai-Tajimi record, DLST layout,
 strategy 1, scaled to 8 m/s^2 and compressed 5 times. Every output is sampled at the reference's
 own sample step, and the metrics are the `dlst` CLI's (`dlst metrics` on the recorded outputs): the
-one implementation `dlst run` and `dlst cases` use, not a copy in Python.
+one implementation `dlst run` and `dlst cases` use, not a copy in Python; `dlst metrics --plot`
+draws the response spectra of target and achieved with the ±10 % band beside the --png
+(out/default_spectra.png).
 """
 import argparse
 import os
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 import fmpy
 import matplotlib
@@ -37,13 +41,14 @@ def layout_name(value) -> str:
     return names[int(value)]
 
 
-def cli_metrics(cli: str, result, settings: list) -> str:
-    """The metrics of the recorded outputs, computed by `dlst metrics` with the run's start values."""
+def cli_metrics(cli: str, result, settings: list, spectra_png: str) -> str:
+    """The metrics of the recorded outputs, computed by `dlst metrics` with the run's start values;
+    it also draws the response spectra (with the ±10 % band) into `spectra_png`."""
     with tempfile.TemporaryDirectory() as tmp:
         run = os.path.join(tmp, "run.npy")
         np.save(run, result)
         flags = [f for item in settings for f in ("--set", item)]
-        p = subprocess.run([cli, "metrics", "--input", run, "--label", "DLST.fmu", *flags,
+        p = subprocess.run([cli, "metrics", "--input", run, "--label", "DLST.fmu", *flags, "--plot", spectra_png,
                             "--out", os.path.join(tmp, "row.csv")], capture_output=True, text=True)
     if p.returncode != 0:
         sys.exit(f"run_default.py: dlst metrics failed ({p.returncode}):\n{p.stderr}{p.stdout}")
@@ -78,7 +83,9 @@ def main():
     dlst = layout == "DLST"
     print(f"DLST.fmu ({layout}), {len(result)} samples over {stop:.3f} s (signal.duration), "
           f"start values {start or 'defaults'}")
-    print(cli_metrics(args.cli or str(cargo_target_dir() / "release" / "dlst"), result, args.set), end="")
+    os.makedirs(os.path.dirname(os.path.abspath(args.png)), exist_ok=True)
+    spectra_png = str(Path(args.png).with_name(Path(args.png).stem + "_spectra.png"))
+    print(cli_metrics(args.cli or str(cargo_target_dir() / "release" / "dlst"), result, args.set, spectra_png), end="")
 
     t = result["time"]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
@@ -99,7 +106,6 @@ def main():
     ax2.set_ylabel("displacement (mm)")
     ax2.legend(loc="upper right")
     fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(args.png)), exist_ok=True)
     fig.savefig(args.png, dpi=110)
     print(f"wrote {args.png}")
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job: build DLST.fmu and simulate its built-in default excitation through fmpy,
 # printing the tracking metrics (computed by the dlst CLI, also built here: one implementation
-# of each metric) and writing out/default.png. Extra arguments go to
+# of each metric) and writing out/default.png and out/default_spectra.png (the response spectra
+# with the ±10 % band, drawn by `dlst metrics --plot`). Extra arguments go to
 # scripts/run_default.py (e.g. --set layout=1 --set signal.file=/path/record.AT2).
 #
 # Installs only what this job needs: python3-venv and a venv with fmpy, numpy and matplotlib

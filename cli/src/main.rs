@@ -345,6 +345,10 @@ pub struct MetricsArgs {
     /// The run was case N (1-11) of `dlst cases`, applied on top of the parameters
     #[arg(long, value_name = "N")]
     pub case: Option<u32>,
+    /// Also draw the response spectra of table.a and ref.a (with the ±10 % band) and the
+    /// acceleration around the peak into this PNG, as `dlst run --plot` does
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
 }

@@ -153,18 +153,28 @@ pub fn main(args: &MetricsArgs) -> Result<(), Fail> {
     let label = args.label.clone().unwrap_or_else(|| args.input.display().to_string());
     let (n, dt) = (table.samples.len(), table.dt);
     let reference = table.reference();
+    let achieved: Vec<f64> = table.samples.iter().map(|s| s[Output::TableA as usize]).collect();
+    let target = args.plot.as_ref().map(|_| reference.a.clone());
     let (outcome, _) = report::classify(&config, assess(&config.params, reference, table.samples));
     let row = cases::row(case.as_ref(), &label, config.clone(), n, dt, outcome.clone());
     cases::write_rows(&args.out, &[row])?;
     let Outcome::Ok { metrics, spectra, max_u2, .. } = &outcome else {
         return Err(Fail::Model(outcome.message(config.params.hydraulics)));
     };
-    let text = format!(
+    let mut text = format!(
         "dlst metrics: {} ({n} samples at dt = {} s)\n{}",
         Variant::of(&config.params).describe(),
         report::sig(dt, 6),
         report::metrics_text(metrics, spectra, *max_u2)
     );
+    if let (Some(png), Some(target)) = (&args.plot, target) {
+        let title = format!("dlst metrics: {}, {label}", Variant::of(&config.params).describe());
+        crate::figures::run_figure(&title, dt, &target, &achieved, spectra).save(png).map_err(Fail::Model)?;
+        text.push_str(&format!(
+            "wrote {} (response spectra with the ±10 % band, acceleration around the peak)\n",
+            png.display()
+        ));
+    }
     if args.out.as_os_str() == "-" {
         eprint!("{text}");
     } else {

@@ -717,3 +717,30 @@ fn readme_commands_are_those_of_the_help() {
     }
     assert!(checked >= 5, "only {checked} dlst lines in the README");
 }
+
+/// Width and height of a PNG file (its IHDR chunk).
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+#[test]
+fn metrics_plot_draws_the_figure_of_run_plot_from_a_recorded_run() {
+    let dir = scratch("metrics-plot");
+    let (out, run_png, metrics_png) = (dir.join("run.csv"), dir.join("run.png"), dir.join("metrics.png"));
+    let o = dlst(&["run", "--out", s(&out), "--plot", s(&run_png)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = dlst(&["metrics", "--input", s(&out), "--out", s(&dir.join("row.csv")), "--plot", s(&metrics_png)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("response spectra with the ±10 % band"), "{}", stdout(&o));
+    assert_eq!(png_size(&metrics_png), png_size(&run_png), "the same two panels");
+    // A recording without samples has no spectra: no figure, and the row says why.
+    let empty = dir.join("empty.csv");
+    std::fs::write(&empty, std::fs::read_to_string(&out).unwrap().lines().next().unwrap().to_string() + "\n").unwrap();
+    let none = dir.join("none.png");
+    let o = dlst(&["metrics", "--input", s(&empty), "--out", s(&dir.join("row2.csv")), "--plot", s(&none)]);
+    assert!(!o.status.success());
+    assert!(!none.exists());
+}

@@ -23,6 +23,7 @@ def test_run_default_prints_the_clis_metrics(fmu, cli, tmp_path):
     for name in ("E_table", "E_lower", "NRMSE_table", "delay_table", "NRMSE_aligned", "spectrum_share", "max_u1"):
         assert f"  {name} " in p.stdout, p.stdout
     assert png.is_file()
+    assert (tmp_path / "default_spectra.png").is_file(), p.stdout  # drawn by `dlst metrics --plot`
 
 
 def test_python_nrmse_is_the_clis(fmu, cli, tmp_path):
@@ -44,4 +45,4 @@ def test_python_nrmse_is_the_clis(fmu, cli, tmp_path):
     assert 0.1 < py < 0.9
     assert abs(py - float(cli_row["NRMSE_table"])) < 1e-12 * py
     # run_default's own call gives the same text as the CLI on these outputs.
-    assert "NRMSE_table" in run_default.cli_metrics(str(cli), result, [])
+    assert "NRMSE_table" in run_default.cli_metrics(str(cli), result, [], str(tmp_path / "spectra.png"))
