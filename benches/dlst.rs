@@ -527,6 +527,12 @@ fn profile_run_case(record: &Record) {
 }
 
 #[inline(never)]
+fn profile_run_case_nonlinear(record: &Record) {
+    let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
+    black_box(run_case(&p, &SignalParams::default(), record).unwrap());
+}
+
+#[inline(never)]
 fn profile_simulation(r: &Arc<Reference>) {
     black_box(sim_samples(&Params::default(), r));
 }
@@ -570,7 +576,7 @@ fn profile_design() {
     black_box(design(&Params::default()).unwrap());
 }
 
-/// `DLST_BENCH_PROFILE=case|simulation|fmu|sim_1ms|advance|dostep|fft14|fft20|design|iterate`: one
+/// `DLST_BENCH_PROFILE=case|case_nonlinear|simulation|fmu|sim_1ms|advance|dostep|fft14|fft20|design|iterate`: one
 /// workload once, inside a `profile_*` function (callgrind `--toggle-collect='*profile_*'`).
 /// `advance` and `dostep` are the 1 ms steps of a whole Taft run on a prepared instance.
 fn profile(what: &str) {
@@ -581,6 +587,7 @@ fn profile(what: &str) {
     let n = steps(r.duration());
     match what {
         "case" => profile_run_case(&record),
+        "case_nonlinear" => profile_run_case_nonlinear(&record),
         "simulation" => profile_simulation(&r),
         "fmu" => profile_fmu(&file, n),
         "sim_1ms" => profile_sim_1ms(&r, n),

@@ -78,7 +78,7 @@ impl Chambers {
     }
 
     /// Signed square root with a linear laminar band: `g(Δp)` of docs/MODEL.md §10.
-    #[inline]
+    #[inline(always)]
     fn g(&self, dp: f64) -> f64 {
         if dp >= self.p_lam {
             dp.sqrt()
@@ -90,7 +90,7 @@ impl Chambers {
     }
 
     /// Flows `(Qa into a, Qb out of b)` (m³/s) at spool opening `xv` (saturated at ±1).
-    #[inline]
+    #[inline(always)]
     pub fn flows(&self, xv: f64, pa: f64, pb: f64) -> (f64, f64) {
         let x = xv.clamp(-1.0, 1.0);
         let k = self.k_orifice * x;
@@ -102,7 +102,7 @@ impl Chambers {
     }
 
     /// Chamber volumes `(V0 + A·y, V0 − A·y)` (m³) at piston position `y` (m).
-    #[inline]
+    #[inline(always)]
     pub fn volumes(&self, y: f64) -> (f64, f64) {
         (self.v0 + self.area * y, self.v0 - self.area * y)
     }
@@ -143,7 +143,7 @@ impl Chambers {
     /// position `y`: each chamber's pressure against its own orifice and the cross-port leakage.
     /// These are the stiff rates of the loop (up to ≈ 10⁵ 1/s in the laminar band of an open
     /// valve), which the integrator treats exponentially ([`crate::sim`]).
-    #[inline]
+    #[inline(always)]
     pub fn pressure_decay(&self, xv: f64, pa: f64, pb: f64, y: f64) -> (f64, f64) {
         let x = xv.clamp(-1.0, 1.0);
         let k = self.k_orifice * x.abs();
@@ -163,7 +163,7 @@ impl Chambers {
     }
 
     /// `g'(Δp)`: `1/(2·sqrt|Δp|)`, `1/sqrt(p_lam)` in the laminar band.
-    #[inline]
+    #[inline(always)]
     fn slope(&self, dp: f64) -> f64 {
         let d = dp.abs();
         if d >= self.p_lam {
@@ -174,7 +174,7 @@ impl Chambers {
     }
 
     /// End-cushion force (N) beyond ±stroke, 0 inside.
-    #[inline]
+    #[inline(always)]
     pub fn stop_force(&self, y: f64, y_rate: f64) -> f64 {
         if y.abs() > self.stroke {
             -self.k_stop * (y - y.signum() * self.stroke) - self.c_stop * y_rate
@@ -184,7 +184,7 @@ impl Chambers {
     }
 
     /// Seal friction (N), opposing `y_rate`.
-    #[inline]
+    #[inline(always)]
     pub fn friction(&self, y_rate: f64) -> f64 {
         // `tanh` is the dearest call of the rates: skipped without Coulomb friction (the default).
         let coulomb = if self.fc == 0.0 { 0.0 } else { self.fc * (y_rate / FRICTION_VELOCITY).tanh() };
@@ -192,7 +192,7 @@ impl Chambers {
     }
 
     /// Actuator force on the load `A·(Pa − Pb) + F_stop − F_fric` (N).
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, pa: f64, pb: f64, y: f64, y_rate: f64) -> f64 {
         self.area * (pa - pb) + self.stop_force(y, y_rate) - self.friction(y_rate)
     }

@@ -346,7 +346,7 @@ impl ClosedLoop<Chambers> {
 
     /// The chamber pressures' own rates `∂P'/∂P` (1/s, [`Chambers::pressure_decay`]) in state
     /// `x`, in the order of [`CHAMBER_PRESSURES`] (0 for an actuator not in use).
-    #[inline]
+    #[inline(always)]
     pub fn pressure_decay(&self, x: &[f64; NX]) -> [f64; 4] {
         use State::*;
         let (y1, y2) = self.pistons(x);

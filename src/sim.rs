@@ -457,7 +457,7 @@ const PHI3_SERIES: [f64; 9] = [
 ];
 
 impl Weights {
-    #[inline]
+    #[inline(always)]
     fn new(h: f64, lambda: &[f64; 4]) -> Self {
         let w = lambda.map(|l| 0.5 * h * l);
         let (mut e, mut p1, mut p2, mut p3) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
@@ -546,7 +546,7 @@ impl ExpRk4 {
     /// (`λ` the pressures' own rates at `x`, 0 elsewhere, where this is classical RK4),
     /// `a = x + q·f(x)`, `b = x + q·N(a)`, `c = x + e_half·(a − x) + q·(2·N(b) − f(x))`,
     /// `x⁺ = x + b1·f(x) + b23·(N(a) + N(b)) + b4·N(c)`.
-    #[inline]
+    #[inline(always)]
     fn step(&self, x: &[f64; NX], t: f64, h: f64, w: &impl Fn(f64) -> [f64; NW]) -> [f64; NX] {
         let lambda = self.cl.pressure_decay(x);
         let p = CHAMBER_PRESSURES.map(|s| s as usize);
@@ -617,40 +617,63 @@ impl ExpRk4 {
         w_end: [f64; NW],
     ) {
         if self.fault.is_none() {
-            let snap = BOUNDARY_SNAP * self.h;
-            loop {
-                let j = floor((self.t_base - origin) / self.h + BOUNDARY_SNAP) + 1.0;
-                let mut g = origin + j * self.h;
-                if let Some(b) = boundary {
-                    if g > b - snap {
-                        g = b;
-                    }
-                }
-                if g > end + snap {
-                    self.x = self.step(&self.base, self.t_base, end - self.t_base, w);
-                    break;
-                }
-                let g = if g >= end - snap { end } else { g };
-                self.base = self.step(&self.base, self.t_base, g - self.t_base, w);
-                self.t_base = g;
-                if let Some((actuator, chamber, y)) = self.cl.empty_chamber(&self.base) {
-                    self.fault = Some(format!(
-                        "{actuator} chamber {chamber:?} volume V0 {} A·y ≤ 0 at y = {:.1} mm, t = {g:.6} s: the piston has \
-                         passed the end of its cylinder (end cushions too soft for this run; raise {actuator}.stop.k)",
-                        if chamber == crate::hydraulics::Chamber::A { "+" } else { "−" },
-                        1e3 * y
-                    ));
-                    self.x = self.base;
-                    break;
-                }
-                if g == end {
-                    self.x = self.base;
-                    break;
-                }
+            #[cfg(target_arch = "x86_64")]
+            if crate::lti::has_avx() {
+                // SAFETY: the CPU has AVX (checked at run time).
+                unsafe { self.grid_avx(end, origin, boundary, w) };
+            } else {
+                self.grid(end, origin, boundary, w);
             }
+            #[cfg(not(target_arch = "x86_64"))]
+            self.grid(end, origin, boundary, w);
         }
         self.pack();
         self.y = self.cl.eval(&self.x, &w_end).1;
+    }
+
+    /// [`Self::grid`] compiled with AVX: its three-operand forms save the register copies of
+    /// the rates' scalar code (no FMA, so the arithmetic and its rounding are the portable
+    /// code's on every machine).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn grid_avx(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+        self.grid(end, origin, boundary, w)
+    }
+
+    /// The steps of [`Self::integrate`] (without a fault).
+    #[inline(always)]
+    fn grid(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+        let snap = BOUNDARY_SNAP * self.h;
+        loop {
+            let j = floor((self.t_base - origin) / self.h + BOUNDARY_SNAP) + 1.0;
+            let mut g = origin + j * self.h;
+            if let Some(b) = boundary {
+                if g > b - snap {
+                    g = b;
+                }
+            }
+            if g > end + snap {
+                self.x = self.step(&self.base, self.t_base, end - self.t_base, w);
+                break;
+            }
+            let g = if g >= end - snap { end } else { g };
+            self.base = self.step(&self.base, self.t_base, g - self.t_base, w);
+            self.t_base = g;
+            if let Some((actuator, chamber, y)) = self.cl.empty_chamber(&self.base) {
+                self.fault = Some(format!(
+                    "{actuator} chamber {chamber:?} volume V0 {} A·y ≤ 0 at y = {:.1} mm, t = {g:.6} s: the piston has \
+                     passed the end of its cylinder (end cushions too soft for this run; raise {actuator}.stop.k)",
+                    if chamber == crate::hydraulics::Chamber::A { "+" } else { "−" },
+                    1e3 * y
+                ));
+                self.x = self.base;
+                break;
+            }
+            if g == end {
+                self.x = self.base;
+                break;
+            }
+        }
     }
 }
 
