@@ -443,18 +443,35 @@ struct Weights {
 /// their closed forms `φₖ₊₁ = (φₖ − 1/k!)/w`, which cancel for small `w`.
 const PHI_SERIES: f64 = 0.125;
 
-/// `1/(j + 3)!` for `j = 8 … 0`: the series of `φ₃` in Horner order.
+/// `1/(j + 3)!` for `j = 0 … 8`: the series of `φ₃`.
 const PHI3_SERIES: [f64; 9] = [
-    1.0 / 39_916_800.0,
-    1.0 / 3_628_800.0,
-    1.0 / 362_880.0,
-    1.0 / 40_320.0,
-    1.0 / 5_040.0,
-    1.0 / 720.0,
-    1.0 / 120.0,
-    1.0 / 24.0,
     1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
 ];
+
+/// `(e^w, φ₁(w), φ₂(w), φ₃(w))` by their series, `φ₃` in Estrin's scheme and the others as
+/// `φₖ = Σⱼ₌₀^{2−k} wʲ/(j + k)! + w^{3−k}·φ₃`: each a few operations deep instead of a 12-term
+/// Horner chain, which sat on the step's critical path (the first stage needs `φ₁`).
+#[inline(always)]
+fn phi_series(w: f64) -> (f64, f64, f64, f64) {
+    let c = PHI3_SERIES;
+    let w2 = w * w;
+    let (w3, w4) = (w2 * w, w2 * w2);
+    let low = (c[0] + c[1] * w) + (c[2] + c[3] * w) * w2;
+    let high = (c[4] + c[5] * w) + (c[6] + c[7] * w) * w2;
+    let p3 = (low + high * w4) + c[8] * (w4 * w4);
+    let p2 = 0.5 + w * p3;
+    let p1 = (1.0 + 0.5 * w) + w2 * p3;
+    let e = (1.0 + w + 0.5 * w2) + w3 * p3;
+    (e, p1, p2, p3)
+}
 
 impl Weights {
     #[inline(always)]
@@ -463,16 +480,8 @@ impl Weights {
         let (mut e, mut p1, mut p2, mut p3) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         if w.iter().all(|w| w.abs() < PHI_SERIES) {
             // The usual case (slow pressures): four independent series, side by side.
-            p3 = [PHI3_SERIES[0]; 4];
-            for c in &PHI3_SERIES[1..] {
-                for k in 0..4 {
-                    p3[k] = p3[k] * w[k] + c;
-                }
-            }
             for k in 0..4 {
-                p2[k] = 0.5 + w[k] * p3[k];
-                p1[k] = 1.0 + w[k] * p2[k];
-                e[k] = 1.0 + w[k] * p1[k];
+                (e[k], p1[k], p2[k], p3[k]) = phi_series(w[k]);
             }
         } else {
             for k in 0..4 {
@@ -497,10 +506,7 @@ impl Weights {
 /// `(e^w, φ₁(w), φ₂(w), φ₃(w))`: the series below [`PHI_SERIES`], the closed forms above.
 fn phi(w: f64) -> (f64, f64, f64, f64) {
     if w.abs() < PHI_SERIES {
-        let p3 = PHI3_SERIES.iter().fold(0.0, |acc, c| acc * w + c);
-        let p2 = 0.5 + w * p3;
-        let p1 = 1.0 + w * p2;
-        (1.0 + w * p1, p1, p2, p3)
+        phi_series(w)
     } else {
         let p1 = w.exp_m1() / w;
         let p2 = (p1 - 1.0) / w;
