@@ -302,6 +302,9 @@ pub struct ClosedLoop<S = LinearServo> {
     base_compensation: bool,
     m1: f64,
     m2: f64,
+    /// `1/m1`, `1/m2`, `1/(m1 + m2)`: the nonlinear model multiplies by them (a division sat on
+    /// the rates' critical path); the linear one divides, so that its matrices stay as they are.
+    inv_m: [f64; 3],
     k_iso: f64,
     c_iso: f64,
     lower: Actuator<S>,
@@ -378,6 +381,7 @@ impl<S: ServoModel> ClosedLoop<S> {
             base_compensation: p.base_compensation,
             m1: p.m1,
             m2: p.m2,
+            inv_m: [1.0 / p.m1, 1.0 / p.m2, 1.0 / (p.m1 + p.m2)],
             k_iso: p.isolation.k,
             c_iso: p.c_iso(),
             lower: Actuator::new(&p.lower, p.beta_e, mass_lower),
@@ -387,6 +391,17 @@ impl<S: ServoModel> ClosedLoop<S> {
             vsg,
             dsg,
             stream_omega: stream_split.map(|f| 2.0 * std::f64::consts::PI * f),
+        }
+    }
+
+    /// Acceleration `f/m` of force `f` on mass `m` (`1/m` is `inv_m[k]`): by the reciprocal in the
+    /// nonlinear model, by a division in the linear one (its matrices unchanged to the bit).
+    #[inline(always)]
+    fn per_mass(&self, f: f64, m: f64, k: usize) -> f64 {
+        if S::CHAMBERS {
+            f * self.inv_m[k]
+        } else {
+            f / m
         }
     }
 
@@ -473,7 +488,7 @@ impl<S: ServoModel> ClosedLoop<S> {
         let a1 = match self.layout {
             Layout::Ehst => {
                 // (m1 + m2)·a = F1 + F_ext (docs/MODEL.md §1).
-                let a1 = (f1 + f_ext) / (self.m1 + self.m2);
+                let a1 = self.per_mass(f1 + f_ext, self.m1 + self.m2, 2);
                 i1 = tvc(&self.g_lower, r1, [u1, v1, a1]);
                 let (xvdd, dp, pr) = self.lower.rates(x[Xv1 as usize], x[Xvd1 as usize], p1, i1, u1, v1);
                 dx[Xvd1 as usize] = xvdd;
@@ -487,8 +502,8 @@ impl<S: ServoModel> ClosedLoop<S> {
                 f2 = self.upper.model.force(p2, u2 - u1, v2 - v1);
                 let f_iso = self.k_iso * (u2 - u1) + self.c_iso * (v2 - v1);
                 // m1·a1 = F1 − F2 + F_iso ; m2·a2 = F2 − F_iso + F_ext (docs/MODEL.md §1).
-                let a1 = (f1 - f2 + f_iso) / self.m1;
-                let a2 = (f2 - f_iso + f_ext) / self.m2;
+                let a1 = self.per_mass(f1 - f2 + f_iso, self.m1, 0);
+                let a2 = self.per_mass(f2 - f_iso + f_ext, self.m2, 1);
                 i1 = tvc(&self.g_lower, r1, [u1, v1, a1]);
 
                 let upper_target = match self.strategy {
