@@ -443,36 +443,45 @@ struct Weights {
 /// their closed forms `φₖ₊₁ = (φₖ − 1/k!)/w`, which cancel for small `w`.
 const PHI_SERIES: f64 = 0.125;
 
-/// `1/(j + 3)!` for `j = 8 … 0`: the series of `φ₃` in Horner order.
+/// `1/(j + 3)!` for `j = 0 … 8`: the series of `φ₃`.
 const PHI3_SERIES: [f64; 9] = [
-    1.0 / 39_916_800.0,
-    1.0 / 3_628_800.0,
-    1.0 / 362_880.0,
-    1.0 / 40_320.0,
-    1.0 / 5_040.0,
-    1.0 / 720.0,
-    1.0 / 120.0,
-    1.0 / 24.0,
     1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
 ];
 
+/// `(e^w, φ₁(w), φ₂(w), φ₃(w))` by their series, `φ₃` in Estrin's scheme and the others as
+/// `φₖ = Σⱼ₌₀^{2−k} wʲ/(j + k)! + w^{3−k}·φ₃`: each a few operations deep instead of a 12-term
+/// Horner chain, which sat on the step's critical path (the first stage needs `φ₁`).
+#[inline(always)]
+fn phi_series(w: f64) -> (f64, f64, f64, f64) {
+    let c = PHI3_SERIES;
+    let w2 = w * w;
+    let (w3, w4) = (w2 * w, w2 * w2);
+    let low = (c[0] + c[1] * w) + (c[2] + c[3] * w) * w2;
+    let high = (c[4] + c[5] * w) + (c[6] + c[7] * w) * w2;
+    let p3 = (low + high * w4) + c[8] * (w4 * w4);
+    let p2 = 0.5 + w * p3;
+    let p1 = (1.0 + 0.5 * w) + w2 * p3;
+    let e = (1.0 + w + 0.5 * w2) + w3 * p3;
+    (e, p1, p2, p3)
+}
+
 impl Weights {
-    #[inline]
+    #[inline(always)]
     fn new(h: f64, lambda: &[f64; 4]) -> Self {
         let w = lambda.map(|l| 0.5 * h * l);
         let (mut e, mut p1, mut p2, mut p3) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         if w.iter().all(|w| w.abs() < PHI_SERIES) {
             // The usual case (slow pressures): four independent series, side by side.
-            p3 = [PHI3_SERIES[0]; 4];
-            for c in &PHI3_SERIES[1..] {
-                for k in 0..4 {
-                    p3[k] = p3[k] * w[k] + c;
-                }
-            }
             for k in 0..4 {
-                p2[k] = 0.5 + w[k] * p3[k];
-                p1[k] = 1.0 + w[k] * p2[k];
-                e[k] = 1.0 + w[k] * p1[k];
+                (e[k], p1[k], p2[k], p3[k]) = phi_series(w[k]);
             }
         } else {
             for k in 0..4 {
@@ -497,10 +506,7 @@ impl Weights {
 /// `(e^w, φ₁(w), φ₂(w), φ₃(w))`: the series below [`PHI_SERIES`], the closed forms above.
 fn phi(w: f64) -> (f64, f64, f64, f64) {
     if w.abs() < PHI_SERIES {
-        let p3 = PHI3_SERIES.iter().fold(0.0, |acc, c| acc * w + c);
-        let p2 = 0.5 + w * p3;
-        let p1 = 1.0 + w * p2;
-        (1.0 + w * p1, p1, p2, p3)
+        phi_series(w)
     } else {
         let p1 = w.exp_m1() / w;
         let p2 = (p1 - 1.0) / w;
@@ -546,7 +552,7 @@ impl ExpRk4 {
     /// (`λ` the pressures' own rates at `x`, 0 elsewhere, where this is classical RK4),
     /// `a = x + q·f(x)`, `b = x + q·N(a)`, `c = x + e_half·(a − x) + q·(2·N(b) − f(x))`,
     /// `x⁺ = x + b1·f(x) + b23·(N(a) + N(b)) + b4·N(c)`.
-    #[inline]
+    #[inline(always)]
     fn step(&self, x: &[f64; NX], t: f64, h: f64, w: &impl Fn(f64) -> [f64; NW]) -> [f64; NX] {
         let lambda = self.cl.pressure_decay(x);
         let p = CHAMBER_PRESSURES.map(|s| s as usize);
@@ -617,40 +623,63 @@ impl ExpRk4 {
         w_end: [f64; NW],
     ) {
         if self.fault.is_none() {
-            let snap = BOUNDARY_SNAP * self.h;
-            loop {
-                let j = floor((self.t_base - origin) / self.h + BOUNDARY_SNAP) + 1.0;
-                let mut g = origin + j * self.h;
-                if let Some(b) = boundary {
-                    if g > b - snap {
-                        g = b;
-                    }
-                }
-                if g > end + snap {
-                    self.x = self.step(&self.base, self.t_base, end - self.t_base, w);
-                    break;
-                }
-                let g = if g >= end - snap { end } else { g };
-                self.base = self.step(&self.base, self.t_base, g - self.t_base, w);
-                self.t_base = g;
-                if let Some((actuator, chamber, y)) = self.cl.empty_chamber(&self.base) {
-                    self.fault = Some(format!(
-                        "{actuator} chamber {chamber:?} volume V0 {} A·y ≤ 0 at y = {:.1} mm, t = {g:.6} s: the piston has \
-                         passed the end of its cylinder (end cushions too soft for this run; raise {actuator}.stop.k)",
-                        if chamber == crate::hydraulics::Chamber::A { "+" } else { "−" },
-                        1e3 * y
-                    ));
-                    self.x = self.base;
-                    break;
-                }
-                if g == end {
-                    self.x = self.base;
-                    break;
-                }
+            #[cfg(target_arch = "x86_64")]
+            if crate::lti::has_avx() {
+                // SAFETY: the CPU has AVX (checked at run time).
+                unsafe { self.grid_avx(end, origin, boundary, w) };
+            } else {
+                self.grid(end, origin, boundary, w);
             }
+            #[cfg(not(target_arch = "x86_64"))]
+            self.grid(end, origin, boundary, w);
         }
         self.pack();
         self.y = self.cl.eval(&self.x, &w_end).1;
+    }
+
+    /// [`Self::grid`] compiled with AVX: its three-operand forms save the register copies of
+    /// the rates' scalar code (no FMA, so the arithmetic and its rounding are the portable
+    /// code's on every machine).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn grid_avx(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+        self.grid(end, origin, boundary, w)
+    }
+
+    /// The steps of [`Self::integrate`] (without a fault).
+    #[inline(always)]
+    fn grid(&mut self, end: f64, origin: f64, boundary: Option<f64>, w: &impl Fn(f64) -> [f64; NW]) {
+        let snap = BOUNDARY_SNAP * self.h;
+        loop {
+            let j = floor((self.t_base - origin) / self.h + BOUNDARY_SNAP) + 1.0;
+            let mut g = origin + j * self.h;
+            if let Some(b) = boundary {
+                if g > b - snap {
+                    g = b;
+                }
+            }
+            if g > end + snap {
+                self.x = self.step(&self.base, self.t_base, end - self.t_base, w);
+                break;
+            }
+            let g = if g >= end - snap { end } else { g };
+            self.base = self.step(&self.base, self.t_base, g - self.t_base, w);
+            self.t_base = g;
+            if let Some((actuator, chamber, y)) = self.cl.empty_chamber(&self.base) {
+                self.fault = Some(format!(
+                    "{actuator} chamber {chamber:?} volume V0 {} A·y ≤ 0 at y = {:.1} mm, t = {g:.6} s: the piston has \
+                     passed the end of its cylinder (end cushions too soft for this run; raise {actuator}.stop.k)",
+                    if chamber == crate::hydraulics::Chamber::A { "+" } else { "−" },
+                    1e3 * y
+                ));
+                self.x = self.base;
+                break;
+            }
+            if g == end {
+                self.x = self.base;
+                break;
+            }
+        }
     }
 }
 
