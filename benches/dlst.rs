@@ -616,29 +616,55 @@ fn time_runs(runs: usize) {
     let r = reference(&record);
     let file = file_of(&path);
     let (p, n) = (Params::default(), steps(r.duration()));
-    let mut ns: [Vec<f64>; 3] = Default::default();
-    let timed = |f: &mut dyn FnMut()| {
-        let t = Instant::now();
-        f();
-        t.elapsed().as_nanos() as f64
-    };
-    for i in 0..=runs {
-        let t = [
-            timed(&mut || {
+    alternate(
+        runs,
+        &mut [
+            ("taft/fmu_c_api_1ms", &mut || {
                 black_box(fmu_run(&file, n));
             }),
-            timed(&mut || {
+            ("taft/simulation_1ms", &mut || {
                 black_box(sim_run(&p, &r, n));
             }),
-            timed(&mut || drop(black_box(Fmu::new(&file)))),
-        ];
-        if i > 0 {
-            ns.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
+            ("fmu_instantiate_initialise_free", &mut || {
+                black_box(Fmu::new(&file));
+            }),
+        ],
+    );
+}
+
+/// `DLST_BENCH_TIME=nonlinear:<runs>` (see [`time_runs`]).
+fn time_runs_nonlinear(runs: usize) {
+    let (record, path) = taft();
+    let file = file_of(&path);
+    let n = steps(reference(&record).duration());
+    let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
+    alternate(
+        runs,
+        &mut [
+            ("taft/fmu_c_api_1ms_nonlinear", &mut || {
+                black_box(fmu_run_with(&file, n, NONLINEAR));
+            }),
+            ("taft/run_case_nonlinear", &mut || {
+                drop(black_box(run_case(&p, &SignalParams::default(), &record).unwrap()))
+            }),
+        ],
+    );
+}
+
+/// Runs each job once to warm up, then `runs` times, the jobs alternating; prints
+/// `time <id> <median ns>` per job.
+fn alternate(runs: usize, jobs: &mut [(&str, &mut dyn FnMut())]) {
+    let mut ns = vec![Vec::with_capacity(runs); jobs.len()];
+    for i in 0..=runs {
+        for (job, v) in jobs.iter_mut().zip(&mut ns) {
+            let t = Instant::now();
+            (job.1)();
+            if i > 0 {
+                v.push(t.elapsed().as_nanos() as f64);
+            }
         }
     }
-    for (id, mut v) in
-        ["taft/fmu_c_api_1ms", "taft/simulation_1ms", "fmu_instantiate_initialise_free"].into_iter().zip(ns)
-    {
+    for ((id, _), mut v) in jobs.iter().zip(ns) {
         v.sort_by(f64::total_cmp);
         println!("time {id} {}", v[v.len() / 2]);
     }
@@ -679,37 +705,6 @@ fn filter() -> Option<String> {
         }
     }
     None
-}
-
-/// `DLST_BENCH_TIME=nonlinear:<runs>` (see [`time_runs`]).
-fn time_runs_nonlinear(runs: usize) {
-    let (record, path) = taft();
-    let file = file_of(&path);
-    let n = steps(reference(&record).duration());
-    let p = Params { hydraulics: HydraulicsModel::Nonlinear, ..Params::default() };
-    let mut ns: [Vec<f64>; 2] = Default::default();
-    let timed = |f: &mut dyn FnMut()| {
-        let t = Instant::now();
-        f();
-        t.elapsed().as_nanos() as f64
-    };
-    for i in 0..=runs {
-        let t = [
-            timed(&mut || {
-                black_box(fmu_run_with(&file, n, NONLINEAR));
-            }),
-            timed(&mut || {
-                black_box(run_case(&p, &SignalParams::default(), &record).unwrap());
-            }),
-        ];
-        if i > 0 {
-            ns.iter_mut().zip(t).for_each(|(v, t)| v.push(t));
-        }
-    }
-    for (id, mut v) in ["taft/fmu_c_api_1ms_nonlinear", "taft/run_case_nonlinear"].into_iter().zip(ns) {
-        v.sort_by(f64::total_cmp);
-        println!("time {id} {}", v[v.len() / 2]);
-    }
 }
 
 fn main() {
