@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Optional
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sweep_plugin  # noqa: E402
 import sweep_worker  # noqa: E402
 from project import RECORDS, REPO, build_cli, motions_dir  # noqa: E402
 
@@ -574,9 +575,7 @@ def execute(client, spec: Spec, todo: list, fmu: Path, dlst: Path, journal, prog
     from tqdm import tqdm
 
     started = time.perf_counter()
-    client.upload_file(str(Path(sweep_worker.__file__).with_name("fmpy_callbacks.py")))
-    client.upload_file(sweep_worker.__file__)
-    client.register_plugin(sweep_worker.SweepFiles(fmu.read_bytes(), dlst.read_bytes()))
+    client.register_plugin(sweep_plugin.SweepFiles(fmu.read_bytes(), dlst.read_bytes()))
     data = record_data(todo)
     # Each record is a task that returns its bytes: a worker fetches them once, and if the worker
     # holding them dies the scheduler makes them again (scattered data would be lost with it).

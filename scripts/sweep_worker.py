@@ -1,14 +1,14 @@
 """The worker side of scripts/sweep.py: one run of DLST.fmu through fmpy, its metrics by `dlst metrics`.
 
-A Dask worker process receives the FMU and the `dlst` binary once (the `SweepFiles` plugin writes
-them into the worker's local directory and extracts the FMU); each thread of the worker keeps one
-FMU instance and calls fmi2Reset before every run, so what a run computes never depends on the
-worker, the thread or the runs before it. The FMU is stepped on the reference's sample grid
+A Dask worker process receives this module, the FMU and the `dlst` binary once (the `SweepFiles`
+plugin of sweep_plugin.py writes them into the worker's local directory and extracts the FMU);
+each thread of the worker keeps one FMU instance and calls fmi2Reset before every run, so what a
+run computes never depends on the worker, the thread or the runs before it. The FMU is stepped on the reference's sample grid
 (`signal.sample_step`), every output recorded; `dlst metrics` turns the outputs (a .npy array on
 its stdin) into the metrics row, so the numbers are those of the Rust library, computed once.
 
-The client (sweep.py) uploads this file and fmpy_callbacks.py to the cluster, so they are all a
-remote worker needs besides the Python packages.
+This file and fmpy_callbacks.py travel in that plugin, so a remote worker needs only the Python
+packages.
 """
 
 import csv
@@ -25,7 +25,6 @@ from pathlib import Path
 
 import fmpy
 import numpy as np
-from distributed import WorkerPlugin, get_worker
 from fmpy.fmi2 import FMU2Slave
 
 from fmpy_callbacks import callbacks
@@ -73,28 +72,10 @@ def install(fmu: bytes, dlst: bytes, where: Path) -> Files:
 
 
 def files() -> Files:
-    """This worker's files. A replacement worker (its nanny restarted it) may run the plugin's
-    `setup` in a module that the upload of this file then reloads, so the module the tasks use
-    starts without them: they are then installed from the plugin, which holds the bytes."""
+    """This worker's files (installed by the SweepFiles plugin, or by `install` in one process)."""
     if _FILES is None:
-        worker = get_worker()
-        plugin = worker.plugins.get(SweepFiles.name)
-        if plugin is None:
-            raise RuntimeError("the sweep's files are not installed on this worker (SweepFiles plugin)")
-        install(plugin.fmu, plugin.dlst, Path(worker.local_directory) / "dlst-sweep")
+        raise RuntimeError("the sweep's files are not installed on this worker (SweepFiles plugin)")
     return _FILES
-
-
-class SweepFiles(WorkerPlugin):
-    """Dask worker plugin: the FMU and the dlst binary, installed once per worker process."""
-
-    name = "dlst-sweep-files"
-
-    def __init__(self, fmu: bytes, dlst: bytes):
-        self.fmu, self.dlst = fmu, dlst
-
-    def setup(self, worker):
-        install(self.fmu, self.dlst, Path(worker.local_directory) / "dlst-sweep")
 
 
 def record_bytes(data: bytes) -> bytes:

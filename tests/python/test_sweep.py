@@ -30,6 +30,7 @@ from conftest import REPO
 
 sys.path.insert(0, str(REPO / "scripts"))
 import sweep  # noqa: E402
+import sweep_plugin  # noqa: E402
 
 # The FMU keeps the reference's high part in single precision (12 bytes per sample), the CLI in
 # double: the same case differs by ~2e-8 of a metric through the FMU (measured: ≤ 2.1e-8).
@@ -290,6 +291,38 @@ def test_a_run_whose_task_raises_is_a_row(fmu, cluster, tmp_path):
     r = rows(out)
     assert [x["record"] for x in r] == ["builtin:0", "builtin:1"]
     assert all(x["status"] == "error" and "dlst metrics failed" in x["message"] for x in r), r
+
+
+def test_the_worker_plugin_unpickles_and_installs_with_nothing_on_the_worker(fmu, dlst_cli, tmp_path):
+    """Dask adds a joining or restarted worker's plugins concurrently and writes an upload of 10 kB
+    or more in a thread, so the plugin that installs a sweep must unpickle in a process that has
+    none of the sweep's modules (its class was in an uploaded module: a restarted worker could
+    unpickle it from the half-written file and failed to start)."""
+    from distributed.protocol.pickle import dumps
+
+    pickled = tmp_path / "plugin.pickle"
+    pickled.write_bytes(dumps(sweep_plugin.SweepFiles(fmu.read_bytes(), dlst_cli.read_bytes())))
+    worker_dir = tmp_path / "worker"
+    worker_dir.mkdir()
+    code = (
+        "import pickle, sys, types\n"
+        "plugin = pickle.loads(open(sys.argv[1], 'rb').read())\n"
+        "assert not {'sweep_worker', 'fmpy_callbacks', 'sweep_plugin'} & set(sys.modules)\n"
+        "plugin.setup(worker=types.SimpleNamespace(local_directory=sys.argv[2]))\n"
+        "import sweep_worker\n"
+        "print(sweep_worker.__file__)\n"
+        "print(sweep_worker.files().dlst)\n"
+        "print(len(sweep_worker.files().outputs))\n"
+    )
+    # -I: neither scripts/ nor the current directory nor PYTHONPATH is on the path.
+    done = subprocess.run([sys.executable, "-I", "-c", code, str(pickled), str(worker_dir)], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    module, binary, outputs = done.stdout.split()
+    assert Path(module) == worker_dir / "sweep_worker.py"
+    assert Path(binary).read_bytes() == dlst_cli.read_bytes()
+    assert int(outputs) == len([v for v in fmpy.read_model_description(str(fmu)).modelVariables
+                                if v.causality == "output" and v.type == "Real"])
 
 
 @pytest.mark.slow
