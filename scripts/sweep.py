@@ -560,12 +560,24 @@ def batches(todo: list, workers: int) -> list:
     """`todo` in batches of runs of one record each, a task per batch: the client and the scheduler
     spend a few ms of CPU per task, as much as a short run, so a task of one run would let them
     bound the speed-up of a machine's workers. Eight batches per worker or more keep the load
-    balanced and the work a killed worker takes with it small."""
-    size = max(1, min(MAX_BATCH, len(todo) // (BATCHES_PER_WORKER * max(1, workers))))
+    balanced and the work a killed worker takes with it small. The batches shrink towards the end
+    (each holds at most 1/(2·workers) of the runs from it on, down to one run), so the workers
+    finish together: with equal batches the last one ran alone while the other workers idled
+    (13 batches' time instead of 12.5 for 25 batches on 2 workers)."""
+    w = max(1, workers)
+    cap = max(1, min(MAX_BATCH, len(todo) // (BATCHES_PER_WORKER * w)))
     by_record = {}
     for run in todo:
         by_record.setdefault(run.record.path, []).append(run)
-    return [runs[i:i + size] for runs in by_record.values() for i in range(0, len(runs), size)]
+    out, left = [], len(todo)
+    for runs in by_record.values():
+        i = 0
+        while i < len(runs):
+            size = max(1, min(cap, -(-left // (2 * w)), len(runs) - i))
+            out.append(runs[i:i + size])
+            i += size
+            left -= size
+    return out
 
 
 def execute(client, spec: Spec, todo: list, fmu: Path, dlst: Path, journal, progress: bool) -> tuple:

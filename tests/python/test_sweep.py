@@ -280,6 +280,11 @@ def test_batches_hold_each_run_once_and_one_record_each():
         assert all(len({r.record for r in b}) == 1 for b in got), "one record per batch"
         assert max(len(b) for b in got) <= sweep.MAX_BATCH
         assert len(got) >= min(len(todo), sweep.BATCHES_PER_WORKER * workers), "work for every worker"
+        left = len(todo)
+        for b in got:  # so that the workers finish together
+            assert len(b) <= max(1, -(-left // (2 * workers))), "a batch holds ≤ 1/(2·workers) of the runs left"
+            left -= len(b)
+        assert all(len(b) == 1 for b in got[-workers:]), "each worker's last batch is one run"
 
 
 def test_a_run_whose_task_raises_is_a_row(fmu, cluster, tmp_path):
