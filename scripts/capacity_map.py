@@ -174,7 +174,7 @@ actuator capacity — stroke, force A·Ps, flow Kq and spool opening of the lowe
 DLST, of the upper one — and the median E (the frequency-domain error of the specimen table) of
 those records. Where a record exceeds a capacity, the table names the one exceeded most often.
 
-How to read it: the model is linear, so a record's displacement demands scale as PGA/c², its flow
+How to read it: the map runs the linear model (`hydraulics = linear`, the default), so a record's displacement demands scale as PGA/c², its flow
 (velocity) demands as PGA/c and its force demands as PGA times the moving mass, while E does not
 depend on the PGA and grows with c (the record's content moves to higher frequencies, where the
 loops track less well). Strokes and flows therefore limit slow (low c) runs, forces limit strong

@@ -722,10 +722,10 @@ def write_results(rows, met, comp, c_star, at_c, table3, made, design_text, fmu_
     over_nobc = [r for r in ok if r["variant"] == "s1-nobc" and fnum(r["upper_spool"]) > 1]
     if over or over_nobc:
         listed = ", ".join(f"case {r['case']} {r['record']} {r['variant']} ({fnum(r['upper_spool']):.2f})" for r in over)
-        w(f"- The model is linear: it does not saturate the valve. {len(over)} base-compensated DLST runs ask the upper "
+        w(f"- These runs use the linear model (`hydraulics = linear`, the default), which does not saturate the valve (§8 shows the nonlinear one, which does). {len(over)} base-compensated DLST runs ask the upper "
           f"spool to open beyond 1 (fully open), i.e. for more flow than the valve has: {listed or 'none'}; so do "
           f"{len(over_nobc)} of the {sum(r['variant'] == 's1-nobc' for r in ok)} runs without base compensation. Those accuracies are not achievable with the "
-          "reconstructed valve (a real table would saturate, or need a larger upper valve).")
+          "reconstructed valve (a real table would saturate, as `hydraulics = nonlinear` does, or need a larger upper valve).")
     over_low = [r for r in ok if fnum(r["lower_spool"]) > 1]
     if over_low:
         w(f"- The lower spool exceeds 1 in {len(over_low)} runs ("

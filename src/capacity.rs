@@ -168,6 +168,24 @@ fn warnings(
         .collect()
 }
 
+/// A demand against its capacity as a person reads it, "293.4 mm of 250.0 mm (117.4 %)"; a
+/// dimensionless demand (the spool, capacity 1 = fully open) is its share of the capacity,
+/// "260.0 % of full opening", not "2.6 1 of 1 1".
+///
+/// ```
+/// use dlst::capacity::demand_text;
+///
+/// assert_eq!(demand_text(0.29343, 0.25, "m"), "293.4 mm of 250.0 mm (117.4 %)");
+/// assert_eq!(demand_text(2.598, 1.0, "1"), "259.8 % of full opening");
+/// ```
+pub fn demand_text(peak: f64, capacity: f64, unit: &str) -> String {
+    if unit == "1" {
+        format!("{} of full opening", eng(peak / capacity, "1"))
+    } else {
+        format!("{} of {} ({:.1} %)", eng(peak, unit), eng(capacity, unit), 100.0 * peak / capacity)
+    }
+}
+
 /// Responses beyond this many strokes (or supply pressures) are not physical: the run has
 /// diverged (an unstable parameter set, a diverging coupling).
 pub const WATCHDOG_FACTOR: f64 = 100.0;

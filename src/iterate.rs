@@ -36,7 +36,7 @@
 //! assert!(out.rows[out.best].nrmse < 1e-2 * out.rows[0].nrmse);
 //! ```
 
-use crate::eng::eng;
+use crate::capacity::demand_text;
 use crate::identify::FrequencyResponse;
 use crate::metrics::{dft_magnitudes, nrmse, peak_error, Tracking};
 use rustfft::num_complex::Complex;
@@ -63,14 +63,7 @@ impl CapacityUse {
 
 impl fmt::Display for CapacityUse {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} {} of {} ({:.1} %)",
-            self.name,
-            eng(self.peak, &self.unit),
-            eng(self.capacity, &self.unit),
-            100.0 * self.ratio()
-        )
+        write!(f, "{} {}", self.name, demand_text(self.peak, self.capacity, &self.unit))
     }
 }
 

@@ -78,8 +78,10 @@ and print the metrics of docs/MODEL.md §6: E of the specimen table (DLST upper 
 and of the DLST lower table against ref.a_low, the time-domain NRMSE, the peak error, and the
 stroke, force, flow and spool demands of each actuator against its capacities. It echoes the
 record as recorded (signal.record_pga, signal.record_duration) and as played (signal.duration,
-table time), and says whether a demand exceeds its capacity: such a run is still made (the model is
-linear) and flagged `OVER CAPACITY` with what it exceeded (status `over-capacity` in the row).
+table time), and says whether a demand exceeds its capacity: such a run is still made and flagged
+`OVER CAPACITY` with what it exceeded (status `over-capacity` in the row): the linear model
+(hydraulics=linear, the default) goes on past a limit as if the actuator had no limit, the nonlinear
+one (--set hydraulics=nonlinear) saturates there as a real actuator does.
 
 An unstable parameter set is refused with its eigenvalue (exit code 1), never run.
 

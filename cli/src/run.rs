@@ -76,16 +76,11 @@ fn limits_text(p: &dlst::params::Params, samples: &[[f64; NY]], dt: f64) -> Stri
     let mut text = format!("\nlimits ({} servo-hydraulics)\n", p.hydraulics.item_name());
     for r in dlst::capacity::reached(p, samples, dt) {
         let c = r.check;
-        let usage = format!(
-            "{}: peak {} {} of {} {} ({}, {:.0} %)",
-            c.what,
-            sig(r.peak, 4),
-            c.unit,
-            sig(r.capacity, 4),
-            c.unit,
-            c.capacity_name,
-            100.0 * r.peak / r.capacity
-        );
+        let demand = dlst::capacity::demand_text(r.peak, r.capacity, c.unit);
+        let usage = match c.unit {
+            "1" => format!("{}: peak {demand}", c.what),
+            _ => format!("{}: peak {demand}, capacity {}", c.what, c.capacity_name),
+        };
         let _ = match r.first {
             Some(first) => writeln!(
                 text,

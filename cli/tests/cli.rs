@@ -336,6 +336,10 @@ fn cases_run_both_hydraulics_models_and_run_prints_the_limits() {
     let text = stdout(&o);
     assert!(text.contains("limits (nonlinear servo-hydraulics)"), "{text}");
     assert!(text.contains("REACHED lower (EHST) actuator stroke") && text.contains("end cushion"), "{text}");
+    // In engineering units, the spool as its share of the full opening (not "2.6 1 of 1 1").
+    assert!(text.contains(" mm of 250.0 mm (") && text.contains(" kN of "), "{text}");
+    assert!(text.contains("(saturation): peak ") && text.contains(" % of full opening"), "{text}");
+    assert!(!text.contains(" m3/s of ") && !text.contains(" 1 of "), "{text}");
     expect_error(&["cases", "--hydraulics", "quadratic"], 2, &["\"quadratic\"", "2 (nonlinear)"]);
     let _ = std::fs::remove_dir_all(dir);
 }
