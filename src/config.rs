@@ -95,9 +95,15 @@ impl Default for Config {
 }
 
 impl Config {
-    /// The checks that do not need the record: physical parameters and signal ranges.
+    /// The checks that do not need the record: physical parameters and signal ranges. The
+    /// messages give SI numbers; [`crate::settings::validate`] gives them in engineering units.
     pub fn validate(&self) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.to_string())?;
+        self.check(&|_| "")
+    }
+
+    /// [`Config::validate`], a refused parameter's values in the unit `unit_of(its name)`.
+    pub fn check(&self, unit_of: &dyn Fn(&str) -> &'static str) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.message(unit_of(&e.name)))?;
         self.signal.validate().map_err(|e| e.to_string())?;
         let dt = self.record.dt;
         if dt != 0.0 && !(MIN_DT..=MAX_DT).contains(&dt) {

@@ -19,7 +19,7 @@
 //! assert!(upper.gains.Kvfb < 0.0, "positive velocity feedback for the stiff upper system");
 //! ```
 
-use crate::params::{Layout, ParamError, Params, Servo, Tvc};
+use crate::params::{Layout, ParamError, Params, Rule, Servo, Tvc};
 use nalgebra::Complex;
 use std::fmt;
 
@@ -159,7 +159,7 @@ pub fn design_loop(
         return Err(DesignError::NonPhysical(ParamError {
             name: format!("{table} design mass"),
             value: mass,
-            reason: "must be positive".into(),
+            rule: Rule::Positive,
         }));
     }
     // docs/MODEL.md §2 derived values.

@@ -4,6 +4,7 @@
 //! given in docs/MODEL.md §7. Validation lives here so that the design, the plant and the FMI layer all
 //! reject the same non-physical values with the same message.
 
+use crate::eng::eng;
 use std::fmt;
 
 crate::choice! {
@@ -147,12 +148,8 @@ impl Servo {
         positive(prefix, "Ps", self.Ps)?;
         non_negative(prefix, "Pr", self.Pr)?;
         if self.Pr >= self.Ps {
-            return Err(ParamError::new(
-                prefix,
-                "Pr",
-                self.Pr,
-                format!("must be below the supply pressure {prefix}Ps = {} Pa (accepted: 0 ≤ Pr < Ps)", self.Ps),
-            ));
+            let ps = format!("{prefix}Ps");
+            return Err(ParamError::new(prefix, "Pr", self.Pr, Rule::Below { name: ps, value: self.Ps }));
         }
         non_negative(prefix, "stop.k", self.stop_k)?;
         non_negative(prefix, "stop.zeta", self.stop_zeta)?;
@@ -283,12 +280,8 @@ impl Params {
         non_negative("lower.", "designMass", self.design_mass_lower)?;
         non_negative("upper.", "designMass", self.design_mass_upper)?;
         if !(MIN_H_MAX..=MAX_H_MAX).contains(&self.h_max) {
-            return Err(ParamError::new(
-                "hydraulics.",
-                "h_max",
-                self.h_max,
-                format!("s is outside the accepted range, {MIN_H_MAX:e} s to {MAX_H_MAX} s"),
-            ));
+            let range = Rule::Range { min: MIN_H_MAX, max: MAX_H_MAX };
+            return Err(ParamError::new("hydraulics.", "h_max", self.h_max, range));
         }
         for (prefix, name, zeta) in [
             ("lower.", "zeta_v", self.lower.zeta_v),
@@ -301,7 +294,7 @@ impl Params {
             ("tvc.", "zeta0", self.tvc.zeta0),
         ] {
             if zeta > MAX_DAMPING {
-                return Err(ParamError::new(prefix, name, zeta, "is a damping ratio above 10"));
+                return Err(ParamError::new(prefix, name, zeta, Rule::MaxDamping(MAX_DAMPING)));
             }
         }
         Ok(())
@@ -316,19 +309,72 @@ const MAX_DAMPING: f64 = 10.0;
 pub struct ParamError {
     /// FMU-style name of the parameter, e.g. `lower.A`.
     pub name: String,
+    /// Its value (SI).
     pub value: f64,
-    pub reason: String,
+    /// The rule it breaks.
+    pub rule: Rule,
+}
+
+/// What a parameter must be.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Rule {
+    Finite,
+    Positive,
+    NonNegative,
+    /// Below another parameter (`Pr < Ps`), given by its name and value.
+    Below {
+        name: String,
+        value: f64,
+    },
+    /// Within `min ..= max` (SI).
+    Range {
+        min: f64,
+        max: f64,
+    },
+    /// A damping ratio at most this (larger ones are typing errors rather than physics).
+    MaxDamping(f64),
 }
 
 impl ParamError {
-    fn new(prefix: &str, name: &str, value: f64, reason: impl Into<String>) -> Self {
-        ParamError { name: format!("{prefix}{name}"), value, reason: reason.into() }
+    fn new(prefix: &str, name: &str, value: f64, rule: Rule) -> Self {
+        ParamError { name: format!("{prefix}{name}"), value, rule }
+    }
+
+    /// The message, the values in the engineering unit ([`eng`]) of `unit`, the parameter's SI
+    /// unit: the physics knows its parameters by name, the FMU's variable table knows their units
+    /// ([`crate::settings::validate`] passes them). `""`: SI numbers without a unit.
+    ///
+    /// ```
+    /// use dlst::params::Params;
+    ///
+    /// let mut p = Params::default();
+    /// p.upper.Pr = 30e6;
+    /// let e = p.validate().unwrap_err();
+    /// assert_eq!(e.message("Pa"), "parameter upper.Pr = 30.00 MPa must be below upper.Ps = 21.00 MPa (accepted: 0 ≤ Pr < Ps)");
+    /// assert_eq!(e.to_string(), "parameter upper.Pr = 30000000 must be below upper.Ps = 21000000 (accepted: 0 ≤ Pr < Ps)");
+    /// ```
+    pub fn message(&self, unit: &str) -> String {
+        // A dimensionless parameter (a gain, a damping ratio) reads as a number, not in %.
+        let v = |x: f64| if unit.is_empty() || unit == "1" { format!("{x}") } else { eng(x, unit) };
+        let rule = match &self.rule {
+            Rule::Finite => "is not a finite number".to_string(),
+            Rule::Positive => "must be positive".to_string(),
+            Rule::NonNegative => "must not be negative".to_string(),
+            Rule::Below { name, value } => {
+                let short = |n: &str| n.rsplit('.').next().unwrap_or(n).to_string();
+                let (me, other) = (short(&self.name), short(name));
+                format!("must be below {name} = {} (accepted: 0 ≤ {me} < {other})", v(*value))
+            }
+            Rule::Range { min, max } => format!("is outside the accepted range, {} to {}", v(*min), v(*max)),
+            Rule::MaxDamping(max) => format!("is a damping ratio above {max}"),
+        };
+        format!("parameter {} = {} {rule}", self.name, v(self.value))
     }
 }
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "parameter {} = {} {}", self.name, self.value, self.reason)
+        f.write_str(&self.message(""))
     }
 }
 
@@ -336,9 +382,9 @@ impl std::error::Error for ParamError {}
 
 fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
     if !value.is_finite() {
-        Err(ParamError::new(prefix, name, value, "is not a finite number"))
+        Err(ParamError::new(prefix, name, value, Rule::Finite))
     } else if value <= 0.0 {
-        Err(ParamError::new(prefix, name, value, "must be positive"))
+        Err(ParamError::new(prefix, name, value, Rule::Positive))
     } else {
         Ok(())
     }
@@ -346,9 +392,9 @@ fn positive(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
 
 fn non_negative(prefix: &str, name: &str, value: f64) -> Result<(), ParamError> {
     if !value.is_finite() {
-        Err(ParamError::new(prefix, name, value, "is not a finite number"))
+        Err(ParamError::new(prefix, name, value, Rule::Finite))
     } else if value < 0.0 {
-        Err(ParamError::new(prefix, name, value, "must not be negative"))
+        Err(ParamError::new(prefix, name, value, Rule::NonNegative))
     } else {
         Ok(())
     }

@@ -58,7 +58,7 @@ pub fn is_settable(v: &Variable) -> bool {
 
 /// Applies `settings` in order. A name given twice is an error (the order would silently decide).
 /// An error means that the name or the value cannot be understood; whether the values are
-/// physical is [`Config::validate`]'s to decide. `list_hint` ends the message of an unknown
+/// physical is [`validate`]'s to decide. `list_hint` ends the message of an unknown
 /// name (where the user finds the list of names).
 pub fn apply(config: &mut Config, settings: &[Setting], list_hint: &str) -> Result<(), String> {
     for (i, s) in settings.iter().enumerate() {
@@ -71,6 +71,12 @@ pub fn apply(config: &mut Config, settings: &[Setting], list_hint: &str) -> Resu
         set_one(config, s, list_hint)?;
     }
     Ok(())
+}
+
+/// [`Config::validate`] with a refused parameter's values in engineering units (its unit from
+/// the variable table): `parameter lower.Ps = -21.00 MPa must be positive`.
+pub fn validate(config: &Config) -> Result<(), String> {
+    config.check(&|name| by_name(name).map_or("", |(_, v)| v.unit))
 }
 
 fn set_one(config: &mut Config, s: &Setting, list_hint: &str) -> Result<(), String> {

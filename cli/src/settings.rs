@@ -20,7 +20,7 @@ pub fn apply(config: &mut Config, settings: &[Setting]) -> Result<(), Fail> {
 /// The checks the FMU makes when a parameter is set ([`Config::validate`]; a failure is a model
 /// error), and that the reference is a whole record.
 pub fn validate(config: &Config) -> Result<(), Fail> {
-    config.validate().map_err(Fail::Model)?;
+    dlst::settings::validate(config).map_err(Fail::Model)?;
     if config.source == Source::Input {
         return Err(Fail::Usage(
             "signal.source = 2 (input) streams the reference through the FMU input a_in; the CLI runs whole \

@@ -441,8 +441,16 @@ fn bad_options_are_clear_errors_with_the_right_exit_code() {
     expect_error(&["cases", "--cases", "12"], 2, &["\"12\""]);
     expect_error(&["cases", "--variants", "s3"], 2, &["\"s3\"", "s1-nobc"]);
     // Model errors: exit code 1.
-    expect_error(&["run", "--set", "m2=-5", "--out", o], 1, &["m2 = -5 must be positive"]);
-    expect_error(&["design", "--set", "lower.A=0"], 1, &["lower.A = 0 must be positive"]);
+    // In engineering units (the unit from the variable table).
+    expect_error(&["run", "--set", "m2=-5", "--out", o], 1, &["m2 = -5.000 kg must be positive"]);
+    expect_error(&["design", "--set", "lower.A=0"], 1, &["lower.A = 0 m2 must be positive"]);
+    expect_error(&["run", "--set", "lower.Ps=-2.1e7", "--out", o], 1, &["lower.Ps = -21.00 MPa must be positive"]);
+    expect_error(
+        &["run", "--set", "upper.Pr=3e7", "--out", o],
+        1,
+        &["upper.Pr = 30.00 MPa must be below upper.Ps = 21.00 MPa"],
+    );
+    expect_error(&["run", "--set", "tvc.zeta_a=20", "--out", o], 1, &["tvc.zeta_a = 20 is a damping ratio above 10"]);
     expect_error(&["run", "--set", "tvc.omega_a=2000", "--out", o], 1, &["infeasible", "2000"]);
     expect_error(&["design", "--set", "tvc.omega_a=2000"], 1, &["infeasible", "lower"]);
     let missing = dir.join("no-such-record.AT2");

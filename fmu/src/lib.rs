@@ -9,7 +9,7 @@ use dlst::config::{prepare, Config};
 use dlst::fmi::dlst::{parse_baked_parameters, BAKED_MOTION_FILE, BAKED_PARAMETERS_FILE};
 use dlst::fmi::variables::{by_name, description, guid_of, MODEL_IDENTIFIER};
 use dlst::records::read_record;
-use dlst::settings::{apply, value_text, Setting};
+use dlst::settings::{apply, validate, value_text, Setting};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -120,7 +120,7 @@ impl Baked {
         if let Some(s) = settings.iter().find(|s| s.value.contains(['\n', '\r'])) {
             return Err(format!("{}: a baked value is one line", s.origin));
         }
-        defaults.validate()?;
+        validate(&defaults)?;
         if !settings.is_empty() {
             // The design from the baked values, as fmi2ExitInitializationMode makes it (the record,
             // built-in here, only sets the reference, not the design).

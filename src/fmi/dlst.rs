@@ -88,7 +88,7 @@ pub fn baked_defaults(resources: Option<&Path>) -> Result<Config, String> {
     let text = read_short_text(&path, MAX_BAKED_PARAMETERS_BYTES).map_err(|e| context(e.to_string()))?;
     let settings = parse_baked_parameters(&text).map_err(context)?;
     apply(&mut config, &settings, "").map_err(context)?;
-    config.validate().map_err(context)?;
+    crate::settings::validate(&config).map_err(context)?;
     Ok(config)
 }
 
@@ -205,7 +205,7 @@ impl DlstFmu {
     fn configure(&mut self, change: impl FnOnce(&mut Config) -> Result<(), String>) -> Result<(), String> {
         let mut trial = self.config.clone();
         change(&mut trial)?;
-        trial.validate()?;
+        crate::settings::validate(&trial)?;
         if trial != self.config {
             self.config = trial;
             self.prepared = None;
@@ -654,7 +654,7 @@ impl Model for DlstFmu {
                 _ => {}
             }
         }
-        config.validate()?;
+        crate::settings::validate(&config)?;
         let start_time = r.finite("start time")?;
         let mut ramp = |name| -> Result<Ramp, String> {
             Ok(Ramp { value: r.finite(name)?, rate: r.finite(name)?, since: r.finite(name)? })
@@ -1237,7 +1237,9 @@ mod tests {
         assert!(m.set_real(vr("signal.compression"), 0.5).unwrap_err().contains("compression"));
         assert!(m.set_integer(vr("hydraulics"), 3).unwrap_err().contains("1 (linear), 2 (nonlinear)"));
         let e = m.set_real(vr("upper.Pr"), 30e6).unwrap_err();
-        assert!(e.contains("upper.Pr") && e.contains("0 ≤ Pr < Ps"), "{e}");
+        assert!(e.contains("upper.Pr = 30.00 MPa") && e.contains("0 ≤ Pr < Ps"), "{e}");
+        let e = m.set_real(vr("lower.stroke"), -0.1).unwrap_err();
+        assert!(e.contains("lower.stroke = -100.0 mm must be positive"), "in engineering units: {e}");
         assert!(m.set_real(vr("hydraulics.h_max"), 0.0).unwrap_err().contains("accepted range"));
     }
 

@@ -205,7 +205,7 @@ def test_set_baking(fmu, md, baked_fmus, tmp_path, case):
     ({"signal.duration": 1}, ["signal.duration is a calculated parameter"]),
     ({"hydraulics.code": 2}, ["set hydraulics=2"]),
     ({"layout": "tripod"}, ["\"tripod\" is not one of 1 (EHST), 2 (DLST)"]),
-    ({"m2": -5}, ["m2 = -5", "must be positive"]),
+    ({"m2": -5}, ["m2 = -5.000 kg must be positive"]),
     ({"m2": 1, "m2 ": 2}, ["given twice"]),
     ({"tvc.omega_a": 1e6}, ["could not initialise", "TVC design of the lower table is infeasible"]),
 ], ids=["unknown", "output", "calculated", "mirror", "item", "range", "twice", "design"])
