@@ -1,10 +1,11 @@
 """Throughput of scripts/sweep.py (docs/PERFORMANCE.md, "Sweeps"), printed as Markdown.
 
-    .venv/bin/python scripts/bench_sweep.py [--runs 200] [--big 10000] [--fmu PATH] [--dlst PATH]
+    .venv/bin/python scripts/bench_sweep.py [--runs 200] [--rounds 5] [--big 10000] [--fmu PATH] [--dlst PATH]
 
 1. Runs/s with 1 and 2 local workers on a synthetic sweep: --runs realisations of the built-in
    record (signal.seed), whole records (40 s at 0.01 s compressed 5 times: 4000 samples, 8 s of
-   table time), defaults (DLST, strategy 1), in two interleaved rounds.
+   table time), defaults (DLST, strategy 1), in --rounds interleaved rounds (1 worker, then 2):
+   the ratio of each round and their median (a round's rate varies by up to ±10 % on this VM).
 2. The time of one such run: in this process without Dask (FMU stepped by sweep_worker, then
    `dlst metrics`, each part timed), in the 1-worker sweep (1 / throughput), and as `dlst run` of
    the same case (a process per run, as a script would call it).
@@ -17,6 +18,7 @@ the workers, and on a 2-core machine any load shows in the scaling.
 
 import argparse
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -92,6 +94,7 @@ def cli_run(dlst: Path, d: Path, n: int) -> float:
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=200, help="runs of the 1- and 2-worker sweeps")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds of the 1- and 2-worker sweeps")
     ap.add_argument("--big", type=int, default=10_000, help="runs of the end-to-end sweep (0: skip)")
     ap.add_argument("--fmu", type=Path, default=sweep.default_fmu())
     ap.add_argument("--dlst", type=Path)
@@ -102,7 +105,7 @@ def main():
         d = Path(tmp)
         s = spec(d, "whole", args.runs)
         rounds = {1: [], 2: []}
-        for _ in range(2):
+        for _ in range(args.rounds):
             for w in (1, 2):
                 rounds[w].append(run_sweep(s, d / f"w{w}.parquet", args.fmu, dlst, w))
         whole, metrics = in_process(args.fmu, dlst, d, 20)
@@ -111,15 +114,19 @@ def main():
     load.append(uptime())
 
     print(f"load average before / after: {' '.join(load[0])} / {' '.join(load[1])}\n")
-    print(f"| {args.runs} whole synthetic runs (4000 samples) | round 1 | round 2 |")
-    print("|---|---|---|")
+    print(f"| {args.runs} whole synthetic runs (4000 samples) | " + " | ".join(f"round {i + 1}" for i in range(args.rounds))
+          + " | median |")
+    print("|---|" + "---|" * (args.rounds + 1))
     for w in (1, 2):
-        print(f"| {w} worker{'s' if w > 1 else ''}: runs/s | " + " | ".join(f"{r['rate']:.2f}" for r in rounds[w]) + " |")
+        rates = [r["rate"] for r in rounds[w]]
+        print(f"| {w} worker{'s' if w > 1 else ''}: runs/s | " + " | ".join(f"{x:.2f}" for x in rates)
+              + f" | {statistics.median(rates):.2f} |")
     ratios = [b["rate"] / a["rate"] for a, b in zip(rounds[1], rounds[2])]
-    print("| 2 workers / 1 worker | " + " | ".join(f"{x:.2f}×" for x in ratios) + " |")
+    print("| 2 workers / 1 worker | " + " | ".join(f"{x:.2f}×" for x in ratios) + f" | {statistics.median(ratios):.2f}× |")
     for w in (1, 2):
+        cpu = [r["central_ms"] for r in rounds[w]]
         print(f"| client and scheduler CPU per run, {w} worker{'s' if w > 1 else ''} (ms) | "
-              + " | ".join(f"{r['central_ms']:.1f}" for r in rounds[w]) + " |")
+              + " | ".join(f"{x:.1f}" for x in cpu) + f" | {statistics.median(cpu):.1f} |")
     one = 1e3 / max(r["rate"] for r in rounds[1])
     print("\n| one whole synthetic run | ms |\n|---|---|")
     print(f"| in the 1-worker sweep (1 / best runs/s) | {one:.1f} |")
