@@ -5,7 +5,7 @@
 1. Runs/s with 1 and 2 local workers on a synthetic sweep: --runs realisations of the built-in
    record (signal.seed), whole records (40 s at 0.01 s compressed 5 times: 4000 samples, 8 s of
    table time), defaults (DLST, strategy 1), in --rounds interleaved rounds (1 worker, then 2):
-   the ratio of each round and their median (a round's rate varies by up to ±10 % on this VM).
+   the ratio of each round and their median (one worker's rate alone varies by ±8 % from round to round on this VM).
 2. The time of one such run: in this process without Dask (FMU stepped by sweep_worker, then
    `dlst metrics`, each part timed), in the 1-worker sweep (1 / throughput), and as `dlst run` of
    the same case (a process per run, as a script would call it).

@@ -588,18 +588,19 @@ def execute(client, spec: Spec, todo: list, fmu: Path, dlst: Path, journal, prog
 
     started = time.perf_counter()
     client.register_plugin(sweep_plugin.SweepFiles(fmu.read_bytes(), dlst.read_bytes()))
+    call = sweep_plugin.task_function()
     data = record_data(todo)
     # Each record is a task that returns its bytes: a worker fetches them once, and if the worker
     # holding them dies the scheduler makes them again (scattered data would be lost with it).
-    records = {p: client.submit(sweep_worker.record_bytes, b, key=f"dlst-record-{d}", pure=False)
+    records = {p: client.submit(call, "record_bytes", b, key=f"dlst-record-{d}", pure=False)
                for p, (b, d) in data.items()}
     futures = {}
     for batch in batches(todo, len(client.scheduler_info()["workers"])):
         p = batch[0].record.path
         digest = data[p][1] if p is not None else None
         key = "dlst-run-" + hashlib.sha256("\n".join(r.key for r in batch).encode()).hexdigest()[:24]
-        f = client.submit(sweep_worker.run_batch, [task(spec, r, digest) for r in batch], records.get(p),
-                          key=key, pure=False)
+        f = client.submit(call, "run_batch", [task(spec, r, digest) for r in batch], records.get(p), key=key,
+                          pure=False)
         futures[f] = batch
     setup = time.perf_counter() - started
     rows = []

@@ -211,8 +211,12 @@ _THREAD = threading.local()
 
 
 def _instance() -> Instance:
-    """This thread's instance (a new one after a failed reset)."""
+    """This thread's instance of this worker's FMU (a new one after a failed reset, or when a
+    later sweep installed another FMU)."""
     inst = getattr(_THREAD, "instance", None)
+    if inst is not None and inst.md is not files().md:
+        inst.free()
+        inst = _THREAD.instance = None
     if inst is None:
         f = files()
         inst = Instance(f.md, f.unzipdir, f"dlst-sweep-{os.getpid()}-{threading.get_ident()}")

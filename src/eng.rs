@@ -9,6 +9,7 @@
 //! assert_eq!(eng(0.2513, "m"), "251.3 mm");
 //! assert_eq!(eng(2.1e7, "Pa"), "21.00 MPa");
 //! assert_eq!(eng(1.043, "1"), "104.3 %");
+//! assert_eq!(eng(0.01, "m2"), "0.01000 m²"); // an area, not the mass m2
 //! assert_eq!(eng(3.2e40, "N"), "3.200e37 kN"); // a diverging run still reads
 //! ```
 
@@ -21,6 +22,8 @@ pub fn eng(value: f64, si_unit: &str) -> String {
         "Pa" => (1e-6, "MPa"),
         "1" => (100.0, "%"),
         "m3/s" => (1e3, "L/s"),
+        "m2" => (1.0, "m²"),
+        "m3" => (1.0, "m³"),
         "m/s2" => (1.0, "m/s²"),
         other => (1.0, other),
     };

@@ -352,10 +352,17 @@ impl ParamError {
     /// let e = p.validate().unwrap_err();
     /// assert_eq!(e.message("Pa"), "parameter upper.Pr = 30.00 MPa must be below upper.Ps = 21.00 MPa (accepted: 0 ≤ Pr < Ps)");
     /// assert_eq!(e.to_string(), "parameter upper.Pr = 30000000 must be below upper.Ps = 21000000 (accepted: 0 ≤ Pr < Ps)");
+    /// p.upper.Pr = 21.00001e6; // 21.00 MPa as its bound, so in full
+    /// let e = p.validate().unwrap_err();
+    /// assert!(e.message("Pa").contains("= 21000010 Pa must be below upper.Ps = 21000000 Pa"));
+    /// p.upper.Pr = f64::NAN;
+    /// assert_eq!(p.validate().unwrap_err().message("Pa"), "parameter upper.Pr = NaN is not a finite number");
     /// ```
     pub fn message(&self, unit: &str) -> String {
-        // A dimensionless parameter (a gain, a damping ratio) reads as a number, not in %.
-        let v = |x: f64| if unit.is_empty() || unit == "1" { format!("{x}") } else { eng(x, unit) };
+        // A dimensionless parameter (a gain, a damping ratio) reads as a number, not in %; so
+        // does a value that is no number.
+        let plain = unit.is_empty() || unit == "1";
+        let v = |x: f64| if plain || !x.is_finite() { format!("{x}") } else { eng(x, unit) };
         let rule = match &self.rule {
             Rule::Finite => "is not a finite number".to_string(),
             Rule::Positive => "must be positive".to_string(),
@@ -363,7 +370,13 @@ impl ParamError {
             Rule::Below { name, value } => {
                 let short = |n: &str| n.rsplit('.').next().unwrap_or(n).to_string();
                 let (me, other) = (short(&self.name), short(name));
-                format!("must be below {name} = {} (accepted: 0 ≤ {me} < {other})", v(*value))
+                // Four digits can print a value just above its bound as the bound: then SI in full.
+                let (mine, bound) = match (v(self.value), v(*value)) {
+                    (a, b) if a == b && !plain => (format!("{} {unit}", self.value), format!("{value} {unit}")),
+                    pair => pair,
+                };
+                let head = format!("parameter {} = {mine}", self.name);
+                return format!("{head} must be below {name} = {bound} (accepted: 0 ≤ {me} < {other})");
             }
             Rule::Range { min, max } => format!("is outside the accepted range, {} to {}", v(*min), v(*max)),
             Rule::MaxDamping(max) => format!("is a damping ratio above {max}"),

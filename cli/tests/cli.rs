@@ -443,7 +443,7 @@ fn bad_options_are_clear_errors_with_the_right_exit_code() {
     // Model errors: exit code 1.
     // In engineering units (the unit from the variable table).
     expect_error(&["run", "--set", "m2=-5", "--out", o], 1, &["m2 = -5.000 kg must be positive"]);
-    expect_error(&["design", "--set", "lower.A=0"], 1, &["lower.A = 0 m2 must be positive"]);
+    expect_error(&["design", "--set", "lower.A=0"], 1, &["lower.A = 0 m² must be positive"]);
     expect_error(&["run", "--set", "lower.Ps=-2.1e7", "--out", o], 1, &["lower.Ps = -21.00 MPa must be positive"]);
     expect_error(
         &["run", "--set", "upper.Pr=3e7", "--out", o],

@@ -159,6 +159,34 @@ def test_explicit_and_iterative_agree_as_the_step_shrinks(fmu, taft_values):
     assert np.allclose(r.shear[:, 0], r.base_force)
 
 
+@pytest.mark.slow
+def test_readme_figures_of_the_schemes_on_the_frame(fmu, taft_values):
+    """The README's roof-drift differences of the explicit and jacobian schemes from the iterative
+    one (3-storey frame, the whole Taft record, 1 and 0.5 ms) are what the schemes give: it said
+    8 % and 4 % for the explicit scheme where they gave 11.8 % and 5.5 %."""
+    import re
+
+    text = " ".join((REPO / "README.md").read_text().split())
+    m = re.search(r"explicit scheme's roof drift is ([\d.]+) % \(NRMSE\) away from the iterative one at 1 ms "
+                  r"\(([\d.]+) % at 0.5 ms\), the jacobian scheme's ([\d.]+) % at 1 ms \(([\d.]+) % at 0.5 ms", text)
+    assert m, "the README's sentence on the schemes' roof drift is not where the test looks"
+    said = {("explicit", 1e-3): m[1], ("explicit", 5e-4): m[2], ("jacobian", 1e-3): m[3], ("jacobian", 5e-4): m[4]}
+    frame, stop = default_frame(), None
+    for h in (1e-3, 5e-4):
+        if stop is None:
+            probe = co.TableFMU(str(fmu), taft_values, "probe")
+            stop = probe.real("signal.duration")
+            probe.close()
+        t = co.comm_times(stop, h)
+        runs = {s: co.cosimulate(str(fmu), frame, taft_values, t, scheme=s) for s in ("iterative", "explicit", "jacobian")}
+        for scheme in ("explicit", "jacobian"):
+            got = 100 * nrmse(runs[scheme].roof_drift, runs["iterative"].roof_drift)
+            printed = said[(scheme, h)]
+            digits = len(printed.split(".")[1]) if "." in printed else 0
+            assert abs(got - float(printed)) <= 0.5 * 10 ** -digits + 0.02 * got, \
+                f"{scheme} at {h * 1e3:g} ms: README {printed} %, the run {got:.3g} %"
+
+
 def test_relaxation(fmu, taft_values):
     """Plain Gauss–Seidel converges when the specimen's instantaneous mass is below m2, and
     diverges above it (contraction factor ≈ M/m2); Aitken relaxation converges in both cases."""

@@ -285,6 +285,9 @@ def test_batches_hold_each_run_once_and_one_record_each():
             assert len(b) <= max(1, -(-left // (2 * workers))), "a batch holds ≤ 1/(2·workers) of the runs left"
             left -= len(b)
         assert all(len(b) == 1 for b in got[-workers:]), "each worker's last batch is one run"
+    one = [sweep.Run(f"builtin:0-{i}", records[2], "base", ()) for i in range(400)]
+    assert [len(b) for b in sweep.batches(one, 1)] == [16] * 24 + [8, 4, 2, 1, 1]
+    assert [len(b) for b in sweep.batches(one, 2)] == [16] * 22 + [12, 9, 7, 5, 4, 3, 2, 2, 1, 1, 1, 1]
 
 
 def test_a_run_whose_task_raises_is_a_row(fmu, cluster, tmp_path):
@@ -302,32 +305,86 @@ def test_the_worker_plugin_unpickles_and_installs_with_nothing_on_the_worker(fmu
     """Dask adds a joining or restarted worker's plugins concurrently and writes an upload of 10 kB
     or more in a thread, so the plugin that installs a sweep must unpickle in a process that has
     none of the sweep's modules (its class was in an uploaded module: a restarted worker could
-    unpickle it from the half-written file and failed to start)."""
+    unpickle it from the half-written file and failed to start). Registered again by a sweep of
+    other sources, it runs the changed module and the ones after it; with another FMU, the
+    thread's instance is made again (it stepped the old FMU)."""
     from distributed.protocol.pickle import dumps
 
     pickled = tmp_path / "plugin.pickle"
     pickled.write_bytes(dumps(sweep_plugin.SweepFiles(fmu.read_bytes(), dlst_cli.read_bytes())))
     worker_dir = tmp_path / "worker"
     worker_dir.mkdir()
-    code = (
-        "import pickle, sys, types\n"
-        "plugin = pickle.loads(open(sys.argv[1], 'rb').read())\n"
-        "assert not {'sweep_worker', 'fmpy_callbacks', 'sweep_plugin'} & set(sys.modules)\n"
-        "plugin.setup(worker=types.SimpleNamespace(local_directory=sys.argv[2]))\n"
-        "import sweep_worker\n"
-        "print(sweep_worker.__file__)\n"
-        "print(sweep_worker.files().dlst)\n"
-        "print(len(sweep_worker.files().outputs))\n"
-    )
+    code = """
+import pickle, sys, types
+plugin = pickle.loads(open(sys.argv[1], "rb").read())
+assert not {"sweep_worker", "fmpy_callbacks", "sweep_plugin"} & set(sys.modules)
+worker = types.SimpleNamespace(local_directory=sys.argv[2])
+plugin.setup(worker=worker)
+import sweep_worker
+print(sweep_worker.__file__, sweep_worker.files().dlst, len(sweep_worker.files().outputs))
+first, inst = sweep_worker, sweep_worker._instance()
+plugin.setup(worker=worker)
+assert sys.modules["sweep_worker"] is first, "the same sources are not run again"
+assert sweep_worker._instance() is inst, "nor is the instance made again"
+plugin.dlst += b"\\0"
+plugin.setup(worker=worker)
+assert sweep_worker._instance() is not inst, "another FMU or binary: a new instance"
+plugin.sources["fmpy_callbacks"] += b"\\nCHANGED = 1\\n"
+plugin.setup(worker=worker)
+assert sys.modules["fmpy_callbacks"].CHANGED == 1, "a changed module is run again"
+assert sys.modules["sweep_worker"] is not first, "and so is every module after it"
+print("ok")
+"""
     # -I: neither scripts/ nor the current directory nor PYTHONPATH is on the path.
     done = subprocess.run([sys.executable, "-I", "-c", code, str(pickled), str(worker_dir)], cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    module, binary, outputs = done.stdout.split()
-    assert Path(module) == worker_dir / "sweep_worker.py"
+    module, binary, outputs, ok = done.stdout.split()
+    assert Path(module) == worker_dir / "sweep_worker.py" and ok == "ok"
     assert Path(binary).read_bytes() == dlst_cli.read_bytes()
     assert int(outputs) == len([v for v in fmpy.read_model_description(str(fmu)).modelVariables
                                 if v.causality == "output" and v.type == "Real"])
+
+
+@pytest.mark.slow
+def test_a_cluster_of_its_own_processes_without_the_repository_runs_a_sweep(fmu, dlst_cli, tmp_path):
+    """README's recipe for several machines: `dask scheduler` and `dask worker` started where the
+    repository is not (python -I, another directory). The scheduler unpickles every task, so a
+    task may not name a module of scripts/ (it named sweep_worker.run_batch: every task failed)."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    address_file = elsewhere / "scheduler.json"
+    start = [sys.executable, "-I", "-m"]
+    procs = [subprocess.Popen(start + ["distributed.cli.dask_scheduler", "--scheduler-file", str(address_file),
+                                       "--port", "0", "--no-dashboard"], cwd=elsewhere,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 120
+        while not address_file.is_file():
+            assert time.monotonic() < deadline and procs[0].poll() is None, "the scheduler did not start"
+            time.sleep(0.1)
+        time.sleep(0.2)  # the file is written whole, but give it a moment
+        address = json.loads(address_file.read_text())["address"]
+        procs.append(subprocess.Popen(start + ["distributed.cli.dask_worker", address, "--nthreads", "1",
+                                               "--nworkers", "2", "--no-dashboard"], cwd=elsewhere,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        spec = tmp_path / "remote.toml"
+        spec.write_text('stop_time = 1.0\n[records]\nseeds = { first = 0, count = 6 }\n')
+        out = tmp_path / "remote.parquet"
+        from distributed import Client
+
+        with Client(address, timeout=120) as c:
+            c.wait_for_workers(2, timeout=120)
+        run_sweep(fmu, dlst_cli, spec, out, "--scheduler", address)
+        r = rows(out)
+        assert len(r) == 6 and all(x["status"] == "ok" for x in r), [x["message"] for x in r]
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
 
 
 @pytest.mark.slow
