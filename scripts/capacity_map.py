@@ -4,7 +4,7 @@
 
 For every PGA × time compression (and, with --by, every value of another parameter such as the
 specimen mass m2), in each variant of the sweep side by side (e.g. the EHST and the DLST): the share
-of the records whose run stays within every actuator capacity — stroke, force A·Ps, flow Kq and
+of the records whose run stays within every actuator capacity — stroke, force A·(Ps − Pr), flow Kq and
 spool opening of the lower actuator and, in the DLST, of the upper one — and the median E and NRMSE
 of the specimen table over those records. A run that failed (unstable, infeasible, error) is not
 within capacity.
@@ -175,7 +175,7 @@ by hand, make it again with the commands at the end. {len(rows)} runs
 ({", ".join(records)}), whole records, on {variants}{f", for each {by}" if by else ""}.
 
 A cell is one PGA × time compression c: the share of the records whose run stays within every
-actuator capacity — stroke, force A·Ps, flow Kq and spool opening of the lower actuator and, in the
+actuator capacity — stroke, force A·(Ps − Pr), flow Kq and spool opening of the lower actuator and, in the
 DLST, of the upper one — and the median E (the frequency-domain error of the specimen table) of
 those records. Where a record exceeds a capacity, the table names the one exceeded most often.
 

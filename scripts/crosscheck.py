@@ -75,15 +75,16 @@ def readme(md) -> str:
 `DLST.fmu` is an FMI {md.fmiVersion} Co-Simulation FMU ({PLATFORM}) exported by `{md.generationTool}`, an
 open-source Rust model of the double-layer shaking table of Pan et al. (2022). A long-stroke lower
 table makes the large, low-frequency motion; a short-stroke upper table on an isolation layer, which
-carries the specimen, adds the high-frequency motion. Each table has a linearised electrohydraulic
-servo system and a three-variable controller designed by pole placement.
+carries the specimen, adds the high-frequency motion. Each table has an electrohydraulic servo system
+(linearised by default, `hydraulics` = 1, which this reference uses; `hydraulics` = 2 is the
+nonlinear one) and a three-variable controller designed by pole placement.
 
 ## Experiment
 
 - All parameters at their start values: the built-in synthetic Kanai–Tajimi accelerogram (PGA 8 m/s²,
   time-compressed 5 times), split at 15 Hz between the lower and the upper table.
 - `DLST_ref.opt`: {START_TIME:g} to {STOP_TIME:g} s, communication step {STEP_SIZE:g} s, which is also the
-  output interval. The FMU integrates its linear closed loop exactly (`RelTol` is not used) and holds
+  output interval. The FMU integrates its (linear, by default) closed loop exactly (`RelTol` is not used) and holds
   its inputs over each communication step, so `StepSize` as the
   communication step reproduces the reference exactly.
 - `DLST_in.csv`: `F_ext`, the force of a specimen on the upper table, is a {peak / 1e3:g} kN

@@ -649,7 +649,7 @@ def main(argv=None) -> int:
     ap.add_argument("--fmu", type=Path, default=None, help="DLST.fmu (default: $DLST_FMU, else target/fmu/DLST.fmu)")
     ap.add_argument("--dlst", type=Path, help="the dlst binary (default: built with cargo build --release)")
     ap.add_argument("--motions", help="folder of the named records (default: records.motions of the spec, "
-                                      "$DLST_MOTIONS, else the development checkout's ground-motion folder)")
+                                      "$DLST_MOTIONS: the folder of your PEER records)")
     ap.add_argument("--shuffle", type=int, metavar="SEED", help="submit the runs in a random order (same output)")
     ap.add_argument("--check", action="store_true", help="check the spec and print the number of runs; run nothing")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")

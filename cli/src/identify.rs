@@ -2,6 +2,7 @@
 //! acceleration, estimated from a noise run as a lab measures it (Welch H1 and coherence).
 
 use crate::lab::{frf_csv, read_series, record_csv, NoiseArgs, SourceArgs};
+use crate::report::sig;
 use crate::run::Resolved;
 use crate::{figures, Fail, ModelArgs};
 use clap::Args;
@@ -79,11 +80,11 @@ pub fn main(args: &IdentifyArgs) -> Result<(), Fail> {
             }
             let limiting = id.capacities.iter().max_by(|a, b| a.ratio().total_cmp(&b.ratio()));
             let what = format!(
-                "noise {} m/s2 RMS, {} … {} Hz, {} s, seed {} at dt = {dt} s (record {}){}",
-                noise.rms,
-                noise.band.0,
-                noise.band.1,
-                noise.duration,
+                "noise {} RMS, {} … {} Hz, {} s, seed {} at dt = {dt} s (record {}){}",
+                dlst::eng::eng(noise.rms, "m/s2"),
+                sig(noise.band.0, 4),
+                sig(noise.band.1, 4),
+                sig(noise.duration, 4),
                 noise.seed,
                 source.label,
                 limiting.map(|c| format!("; most-used capacity {c}")).unwrap_or_default()
@@ -98,8 +99,8 @@ pub fn main(args: &IdentifyArgs) -> Result<(), Fail> {
         "wrote {} ({} frequencies, 0 … {} Hz in steps of {} Hz; coherence >= 0.9 at {coherent})",
         args.out.display(),
         response.f.len(),
-        response.f.last().copied().unwrap_or(0.0),
-        response.f.get(1).copied().unwrap_or(0.0)
+        sig(response.f.last().copied().unwrap_or(0.0), 6),
+        sig(response.f.get(1).copied().unwrap_or(0.0), 6)
     );
     if let Some(png) = &args.png {
         figures::frf_figure("identified frequency response (Welch H1)", &response).save(png).map_err(Fail::Model)?;

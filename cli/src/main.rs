@@ -73,7 +73,7 @@ enum Command {
     /// Run one case: CSV of every output over time, metrics of docs/MODEL.md §6 on stdout
     #[command(long_about = "\
 Run one case: write a CSV of every output over time (columns `time` and every output of
-docs/INTERFACE.md, SI units, one row per reference sample t_k = k*dt, dt = record dt / compression)
+docs/INTERFACE.md but the running peaks *_peak, SI units, one row per reference sample t_k = k*dt, dt = record dt / compression)
 and print the metrics of docs/MODEL.md §6: E of the specimen table (DLST upper or EHST) against ref.a
 and of the DLST lower table against ref.a_low, the time-domain NRMSE, the peak error, and the
 stroke, force, flow and spool demands of each actuator against its capacities. It echoes the
@@ -99,7 +99,8 @@ Examples:
 Compute the metrics of a run made elsewhere, exactly as `dlst run --metrics-csv` computes them for
 its own runs: read a CSV of the outputs over time (the columns `dlst run --out` writes: `time` and
 every output name; a result of DLST.fmu recorded by an importer such as fmpy with those names, quoted
-or not, works too; other columns are ignored) and write the metrics CSV row (the columns of `dlst
+or not, works too; other columns are ignored), or the same as a NumPy .npy file of a structured array
+(fmpy's result saved with numpy.save; recognised by its content), and write the metrics CSV row (the columns of `dlst
 cases`) to --out, and the metrics to the terminal.
 
 The rows are the samples t_k = t_0 + k*dt of the run on the reference's grid (the FMU's
@@ -335,7 +336,7 @@ pub struct CasesArgs {
 
 #[derive(Args, Debug)]
 pub struct MetricsArgs {
-    /// CSV of the outputs over time: `time` and every output ("-" = stdin)
+    /// CSV or .npy of the outputs over time: `time` and every output ("-" = stdin)
     #[arg(short, long, value_name = "FILE")]
     pub input: PathBuf,
     /// Where to write the metrics row, with its header ("-" = stdout; the metrics then go to stderr)

@@ -337,7 +337,7 @@ pub fn metrics_text(m: &Metrics, spectra: &Spectra, max_u2: Option<f64>) -> Stri
         &format!("delay of the {table}: cross-correlation peak vs ref.a"),
     );
     line("NRMSE_aligned", sig(100.0 * lab.aligned_nrmse, 5), "%", "time-domain RMS error after removing the delay");
-    line("correlation", sig(lab.correlation, 6), "1", "correlation coefficient with ref.a");
+    line("correlation", sig(lab.correlation, 6), "-", "correlation coefficient with ref.a (dimensionless)");
     line("pga_error", sig(100.0 * lab.pga_error, 5), "%", "(max|table.a| - max|ref.a|) / max|ref.a|");
     line(
         "spectrum_share",
@@ -364,7 +364,7 @@ pub fn metrics_text(m: &Metrics, spectra: &Spectra, max_u2: Option<f64>) -> Stri
             ("stroke", d.stroke, d.stroke_capacity, 1e3, "mm"),
             ("force", d.force, d.force_capacity, 1e-3, "kN"),
             ("flow", d.flow, d.flow_capacity, 1e3, "L/s"),
-            ("spool", d.spool, 1.0, 1.0, "1"),
+            ("spool", d.spool, 1.0, 100.0, "%"),
         ] {
             let _ = writeln!(
                 out,

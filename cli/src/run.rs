@@ -12,7 +12,8 @@ use dlst::records::Record;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The CSV text: `time` and every output of docs/INTERFACE.md, one row per reference sample.
+/// The CSV text: `time` and every output of docs/INTERFACE.md but the running peaks, one row per
+/// reference sample.
 pub fn csv(dt: f64, samples: &[[f64; NY]]) -> String {
     let mut out = String::with_capacity(samples.len() * NY * 22);
     out.push_str("time");
@@ -163,7 +164,7 @@ pub fn main(args: &RunArgs) -> Result<(), Fail> {
     if !to_stdout {
         let _ = writeln!(
             text,
-            "wrote {} ({} rows × {} columns: time and every output, SI units)",
+            "wrote {} ({} rows × {} columns: time and every output but the running peaks, SI units)",
             args.out.display(),
             result.samples.len(),
             NY + 1

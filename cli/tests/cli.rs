@@ -127,9 +127,9 @@ fn run_builtin_writes_every_output_and_prints_the_metrics() {
     assert_rel(value(&text, "upper.stroke"), 1e3 * up.stroke, 1e-4, "upper stroke");
     assert_rel(value(&text, "upper.force"), 1e-3 * up.force, 1e-4, "upper force");
     assert_rel(value(&text, "upper.flow"), 1e3 * up.flow, 1e-4, "upper flow");
-    assert_rel(value(&text, "upper.spool"), up.spool, 1e-4, "upper spool");
+    assert_rel(value(&text, "upper.spool"), 100.0 * up.spool, 1e-4, "upper spool (% of full opening)");
     assert_rel(value(&text, "lower.force"), 1e-3 * m.lower.force, 1e-4, "lower force");
-    // Capacities: A·Ps = 0.02·21e6 N = 420 kN, stroke 250 mm, Kq 18.2 L/s.
+    // Capacities: A·(Ps − Pr) = 0.02·21e6 N = 420 kN, stroke 250 mm, Kq 18.2 L/s.
     assert!(text.lines().any(|l| l.contains("lower.force") && l.contains("420.00")), "{text}");
     assert!(text.lines().any(|l| l.contains("lower.stroke") && l.contains("250.00")), "{text}");
     let _ = std::fs::remove_dir_all(dir);

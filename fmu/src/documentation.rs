@@ -287,10 +287,20 @@ actuator, which sits on the lower table. <code>layout</code> = 1 (EHST): one tab
 absolute.</p>
 <pre>DLST:  m1·a1 = F1 − F2 + F_iso,   m2·a2 = F2 − F_iso + F_ext,   F_iso = k_iso·(u2 − u1) + c_iso·(v2 − v1)
 EHST:  (m1 + m2)·a1 = F1 + F_ext                                  c_iso = 2·ζ_iso·sqrt(k_iso·m2)</pre>
-<p><b>Servo system (§2), per actuator</b>, linear: a second-order valve, linearised flow, oil
-compressibility (<code>y'</code> is the piston velocity relative to its cylinder: <code>v1</code>, or
+<p><b>Servo system (§2), per actuator</b>, linear (<code>hydraulics</code> = 1, the default): a
+second-order valve, linearised flow, oil compressibility (<code>y'</code> is the piston velocity relative to its cylinder: <code>v1</code>, or
 <code>v2 − v1</code> for the upper actuator).</p>
 <pre>xv'' + 2·ζv·ωv·xv' + ωv²·xv = Kv·ωv²·I      QL = Kq·xv − Kce·PL      (Vt/(4·βe))·PL' = QL − A·y'      F = A·PL</pre>
+<p><b>Nonlinear servo-hydraulics (§10)</b>, <code>hydraulics</code> = 2: per actuator the two chamber
+pressures <code>*.Pa</code>, <code>*.Pb</code> with volumes that change with the piston's position, the
+orifice (square-root) flow law of a critically centred four-way valve between the supply pressure
+<code>*.Ps</code> and the return pressure <code>*.Pr</code>, the flow saturating at the fully open spool
+(|xv| = 1), no pressure below 0 Pa (cavitation), end cushions beyond ±<code>*.stroke</code>
+(<code>*.stop.k</code>, <code>*.stop.zeta</code>) and seal friction (<code>*.friction.Fc</code>,
+<code>*.friction.b</code>). The controllers are designed from the linear parameters as in the linear
+model. Linearised at rest it is the linear model; at a small amplitude the two agree, at the limits the
+table saturates as a real one does: force at <code>A·(Ps − Pr)</code>, velocity at <code>Kq/A</code>, the
+piston on its cushion at the stroke.</p>
 <p><b>Three-variable control (§3).</b> A signal generator <code>d_r = a / (s² + 2ζ0ω0·s + ω0²)</code>
 (<code>tvc.f0</code>, <code>tvc.zeta0</code>) gives consistent reference displacement, velocity and
 acceleration; the command is <code>I = Kdff·d_r + Kvff·v_r + Kaff·a_r − (Kdfb·y + Kvfb·y' + Kafb·y'')</code>.
@@ -323,8 +333,10 @@ little for the upper table above <code>signal.f_split</code>. <b>To run a record
 tracks the whole reference with feedback on its absolute motion (with <code>baseCompensation</code>, the
 feedforward acts on the reference relative to the lower table). Strategy 2: the upper table tracks
 <code>ref.a_high</code> with feedback on its motion relative to the lower table.</p>
-<p><b>Numerics (§9).</b> The linear loop is integrated exactly between record samples (matrix exponential,
-first-order hold), so results do not depend on the communication step.</p>
+<p><b>Numerics (§9).</b> The linear model's loop is integrated exactly between record samples (matrix
+exponential, first-order hold); the nonlinear model with an exponential Runge–Kutta method (fourth
+order) on a grid fixed by the record (each sample step cut into equal steps of at most
+<code>hydraulics.h_max</code>). In both, results do not depend on the communication step.</p>
 <p>Default excitation: {excitation}, scaled to <code>signal.pga</code> = {pga} m/s² and compressed
 <code>signal.compression</code> = {c} times.</p>
 <h2>Coupling</h2>
