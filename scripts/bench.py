@@ -52,8 +52,8 @@ import fmpy  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-TAFT = "RSN15_KERN_TAF021.AT2"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from project import REPO, TAFT, motions_dir  # noqa: E402
 G = 9.80665
 H = 1e-3  # communication step (s)
 READ = ["table.a", "table.u", "lower.a", "relative.u"]  # read after every step (as benches/dlst.rs)
@@ -388,8 +388,7 @@ def main():
     ap.add_argument("--rounds", type=int, default=3, help="rounds of the nonlinear comparison")
     args = ap.parse_args()
 
-    motions = Path(os.environ.get("DLST_MOTIONS", REPO.parent / "shared" / "ground_motions"))
-    taft = motions / TAFT
+    taft = motions_dir() / TAFT
     if not taft.is_file():
         sys.exit(f"{taft} not found (set DLST_MOTIONS): the comparison needs the Taft record")
     print(f"load average at start: {' '.join(uptime())}; python {platform.python_version()}, numpy {np.__version__}, "

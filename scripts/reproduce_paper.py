@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from project import RECORDS, REPO, build_cli, build_fmu, motions_dir  # noqa: E402
+from dlst_metrics import nrmse  # noqa: E402
 
 FIGURES = REPO / "docs" / "figures"
 RESULTS = REPO / "docs" / "RESULTS.md"
@@ -747,7 +748,7 @@ def write_results(rows, met, comp, c_star, at_c, table3, made, design_text, fmu_
     A[f > 15.0] = 0
     low_passed = np.fft.irfft(A, len(s1ts["lower.a"]))
     ref_low = s1ts["ref.a_low"]
-    nrmse_lp = float(np.sqrt(np.sum((low_passed - ref_low) ** 2) / np.sum(ref_low ** 2)))
+    nrmse_lp = nrmse(low_passed, ref_low)
     w(f"- E compares spectral magnitudes only, so it ignores phase. The time-domain NRMSE of the lower table "
       f"(strategy 1, Taft) is {pct(s1['NRMSE_lower'])} against E = {pct(s1['E_lower'])}: {100 * above:.0f} % of the "
       "lower table's acceleration energy lies above f_split (Fig. 15: the lower table follows much of the whole "

@@ -84,7 +84,7 @@ pub struct ActuatorDemand {
     /// Peak piston displacement relative to the cylinder (m) and the stroke (m).
     pub stroke: f64,
     pub stroke_capacity: f64,
-    /// Peak force (N) and `A·Ps` (N).
+    /// Peak force (N) and `A·(Ps − Pr)` (N).
     pub force: f64,
     pub force_capacity: f64,
     /// Peak load flow (m³/s) and the valve's `Kq` (m³/s).
@@ -92,6 +92,11 @@ pub struct ActuatorDemand {
     pub flow_capacity: f64,
     /// Peak spool opening (1 = fully open).
     pub spool: f64,
+    /// Peak chamber pressure `max(Pa, Pb)` (Pa) and the supply pressure `Ps` (Pa): a chamber
+    /// above `Ps` is a load driving the piston (in the nonlinear model; the linear one's chambers
+    /// are `(Ps + Pr)/2 ± PL/2`).
+    pub pressure: f64,
+    pub pressure_capacity: f64,
 }
 
 /// Metrics of one run (docs/MODEL.md §6).
@@ -380,10 +385,12 @@ fn series(samples: &[[f64; NY]], o: Output) -> Vec<f64> {
     samples.iter().map(|s| s[o as usize]).collect()
 }
 
-/// Peaks of one actuator's checks ([`CHECKS`], in the order of [`PER_ACTUATOR`]) and their capacities.
-fn demand(p: &Params, samples: &[[f64; NY]], checks: &[Check]) -> ActuatorDemand {
+/// Peaks of one actuator's checks ([`CHECKS`], in the order of [`PER_ACTUATOR`]) and their
+/// capacities, and of its chambers `(a, b)` against its supply pressure `ps`.
+fn demand(p: &Params, samples: &[[f64; NY]], checks: &[Check], chambers: (Output, Output), ps: f64) -> ActuatorDemand {
     let [stroke, force, flow, spool]: [(f64, f64); PER_ACTUATOR] =
         std::array::from_fn(|i| (peak(&series(samples, checks[i].quantity)), (checks[i].capacity)(p)));
+    let pressure = samples.iter().map(|s| s[chambers.0 as usize].max(s[chambers.1 as usize])).fold(f64::MIN, f64::max);
     ActuatorDemand {
         stroke: stroke.0,
         stroke_capacity: stroke.1,
@@ -392,6 +399,8 @@ fn demand(p: &Params, samples: &[[f64; NY]], checks: &[Check]) -> ActuatorDemand
         flow: flow.0,
         flow_capacity: flow.1,
         spool: spool.0,
+        pressure,
+        pressure_capacity: ps,
     }
 }
 
@@ -401,12 +410,12 @@ fn metrics(p: &Params, samples: &[[f64; NY]], reference: &Reference) -> Metrics 
     let table_a = s(TableA);
     let a = &reference.a;
     let (lower_checks, upper_checks) = CHECKS.split_at(PER_ACTUATOR);
-    let lower = demand(p, samples, lower_checks);
+    let lower = demand(p, samples, lower_checks, (LowerPa, LowerPb), p.lower.Ps);
     let dlst = p.layout == Layout::Dlst;
     let (e_lower, nrmse_lower, max_relative, upper) = if dlst {
         let a1 = s(LowerA);
         let rel = s(RelativeU);
-        let up = demand(p, samples, upper_checks);
+        let up = demand(p, samples, upper_checks, (UpperPa, UpperPb), p.upper.Ps);
         (
             Some(frequency_domain_error(&a1, &reference.low)),
             Some(nrmse(&a1, &reference.low)),

@@ -676,13 +676,11 @@ impl ClosedLoop {
     }
 }
 
-/// Which outputs can respond to which input within the same instant (nonzero `D`), in any
-/// configuration: the union over every layout, strategy, base compensation and reference source
-/// of the closed loops of the default plant. A table that is not a function of the parameters'
-/// values, so a model description written once holds for every parameter set (a structural
-/// zero of `D` is zero whatever the masses and gains; the default values are generic).
-pub fn feedthrough_pattern() -> [[bool; NW]; NY] {
-    let mut pattern = [[false; NW]; NY];
+/// Calls `visit` with the closed loop of the default plant in every configuration: each layout,
+/// strategy, base compensation and reference source. Patterns taken over them hold for every
+/// parameter set (a structural zero is zero whatever the masses and gains; the default values
+/// are generic), so a model description written once holds for all.
+fn every_configuration(mut visit: impl FnMut(&ClosedLoop)) {
     let base = Params::default();
     for &(_, layout, _) in Layout::ITEMS {
         for &(_, strategy, _) in Strategy::ITEMS {
@@ -695,15 +693,37 @@ pub fn feedthrough_pattern() -> [[bool; NW]; NY] {
                 };
                 let d = design(&p).expect("the default plant is designable in every configuration");
                 for stream in [None, Some(crate::signal::SignalParams::default().f_split)] {
-                    let sys = ClosedLoop::new(&p, &d, stream).linear_system();
-                    for (i, row) in pattern.iter_mut().enumerate() {
-                        for (j, dep) in row.iter_mut().enumerate() {
-                            *dep |= sys.d[(i, j)] != 0.0;
-                        }
-                    }
+                    visit(&ClosedLoop::new(&p, &d, stream));
                 }
             }
         }
     }
+}
+
+/// Which outputs can respond to which input within the same instant (nonzero `D`), in any
+/// configuration ([`every_configuration`]).
+pub fn feedthrough_pattern() -> [[bool; NW]; NY] {
+    let mut pattern = [[false; NW]; NY];
+    every_configuration(|cl| {
+        let sys = cl.linear_system();
+        for (i, row) in pattern.iter_mut().enumerate() {
+            for (j, dep) in row.iter_mut().enumerate() {
+                *dep |= sys.d[(i, j)] != 0.0;
+            }
+        }
+    });
+    pattern
+}
+
+/// Which outputs are not 0 at rest with zero inputs in any configuration (the chamber
+/// pressures, `(Ps + Pr)/2`): their initial values depend on the parameters even without
+/// feedthrough.
+pub fn offset_pattern() -> [bool; NY] {
+    let mut pattern = [false; NY];
+    every_configuration(|cl| {
+        for (p, y0) in pattern.iter_mut().zip(cl.output_offset()) {
+            *p |= y0 != 0.0;
+        }
+    });
     pattern
 }

@@ -174,11 +174,8 @@ fn the_communication_step_does_not_change_the_nonlinear_result() {
     let record = taft_or_synthetic();
     let reference = Reference::from_record(&record, &SignalParams::default()).unwrap();
     let p = nonlinear(Params::default());
-    let duration = 0.05 * (0.5 * reference.duration() / 0.05).floor();
-    let samples = run(
-        &p,
-        &Reference { a: reference.a[..=(duration / reference.dt).round() as usize].to_vec(), ..reference.clone() },
-    );
+    let duration = reference.duration();
+    let samples = run(&p, &reference);
     let mut scale = [0.0f64; NY];
     for s in &samples {
         for (m, v) in scale.iter_mut().zip(s) {
@@ -209,4 +206,57 @@ fn halving_h_max_converges() {
         println!("{o:?}: relative L2 {e:e}");
         assert!(e < 1e-6, "{o:?}: {e:e}");
     }
+}
+
+/// Coulomb friction holds a piston whose net force is below `Fc`, in the whole table: with each
+/// actuator's seal friction above the most its pressures can push, `Fc = 1.2·A·(Ps − Pr)`, the
+/// tables only creep, at about the friction law's regularisation velocity `v_c·atanh(1/1.2)`
+/// (1.2 mm/s; the upper piston's net force also has the isolation layer's and the creeping lower
+/// table's share: 1.4 % more, measured), instead of playing the record (0.16 m/s).
+#[test]
+fn coulomb_friction_holds_the_table_that_its_actuators_cannot_move() {
+    let reference = Reference::from_record(&taft_or_synthetic(), &SignalParams::default()).unwrap();
+    let free = nonlinear(Params::default());
+    let mut held = free.clone();
+    for s in [&mut held.lower, &mut held.upper] {
+        s.friction_Fc = 1.2 * s.A * (s.Ps - s.Pr);
+    }
+    let creep = dlst::hydraulics::FRICTION_VELOCITY * (1.0f64 / 1.2).atanh();
+    let peak = |samples: &[[f64; NY]], f: &dyn Fn(&[f64; NY]) -> f64| {
+        samples.iter().map(f).fold(0.0f64, |m, x| m.max(x.abs()))
+    };
+    let lower = |s: &[f64; NY]| s[Output::LowerV as usize];
+    let relative = |s: &[f64; NY]| s[Output::UpperV as usize] - s[Output::LowerV as usize];
+    let (free, held) = (run(&free, &reference), run(&held, &reference));
+    for (what, f) in [("lower piston", &lower as &dyn Fn(&[f64; NY]) -> f64), ("upper piston", &relative)] {
+        let (moving, creeping) = (peak(&free, f), peak(&held, f));
+        println!("{what}: peak velocity {moving:.3e} m/s free, {creeping:.3e} m/s held (creep bound {creep:.3e})");
+        assert!(creeping <= 1.1 * creep, "{what} moves at {creeping:e} m/s, above the creep {creep:e} m/s");
+        assert!(
+            moving > 10.0 * creep,
+            "{what}: the free table must move ({moving:e} m/s) for the test to mean anything"
+        );
+    }
+}
+
+/// The peak chamber pressure of the metrics: in the linear model `(Ps + Pr)/2 + max|PL|/2` of
+/// the load pressure; in the nonlinear model, with a weak upper supply (`upper.Ps` = 5 MPa on
+/// Taft), a load that drives the piston pushes a chamber above `Ps` (docs/MODEL.md §10: ≈ 1.26·Ps).
+#[test]
+fn the_peak_chamber_pressure_is_reported_against_the_supply() {
+    let record = taft_or_synthetic();
+    let signal = SignalParams::default();
+    let p = Params::default();
+    let linear = run_case(&p, &signal, &record).unwrap();
+    let pl = linear.samples.iter().map(|s| s[Output::UpperPl as usize].abs()).fold(0.0f64, f64::max);
+    let up = linear.metrics.upper.as_ref().unwrap();
+    assert_eq!(up.pressure_capacity, p.upper.Ps);
+    let want = 0.5 * (p.upper.Ps + p.upper.Pr) + 0.5 * pl;
+    assert!((up.pressure - want).abs() <= 1e-9 * want, "{} vs {want}", up.pressure);
+    let Some(record) = taft() else { return };
+    let mut weak = nonlinear(p);
+    weak.upper.Ps = 5e6;
+    let up = run_case(&weak, &signal, &record).unwrap().metrics.upper.unwrap();
+    println!("upper chamber peak {:.4} × Ps", up.pressure / up.pressure_capacity);
+    assert!(up.pressure > 1.1 * up.pressure_capacity, "{} of Ps {}", up.pressure, up.pressure_capacity);
 }

@@ -251,6 +251,8 @@ pub const COLUMNS: &[Column] = &[
     ("lower_flow", "m3/s, peak |lower.Q|", |r| lower(r, |d| d.flow)),
     ("lower_flow_cap", "m3/s, lower.Kq", |r| lower(r, |d| d.flow_capacity)),
     ("lower_spool", "peak |lower.xv| (1 = fully open)", |r| lower(r, |d| d.spool)),
+    ("lower_pressure", "Pa, peak chamber pressure max(lower.Pa, lower.Pb)", |r| lower(r, |d| d.pressure)),
+    ("lower_pressure_cap", "Pa, lower.Ps", |r| lower(r, |d| d.pressure_capacity)),
     ("upper_stroke", "m, peak |relative.u|", |r| upper(r, |d| d.stroke)),
     ("upper_stroke_cap", "m, upper.stroke", |r| upper(r, |d| d.stroke_capacity)),
     ("upper_force", "N, peak |upper.F|", |r| upper(r, |d| d.force)),
@@ -258,6 +260,8 @@ pub const COLUMNS: &[Column] = &[
     ("upper_flow", "m3/s, peak |upper.Q|", |r| upper(r, |d| d.flow)),
     ("upper_flow_cap", "m3/s, upper.Kq", |r| upper(r, |d| d.flow_capacity)),
     ("upper_spool", "peak |upper.xv|", |r| upper(r, |d| d.spool)),
+    ("upper_pressure", "Pa, peak chamber pressure max(upper.Pa, upper.Pb)", |r| upper(r, |d| d.pressure)),
+    ("upper_pressure_cap", "Pa, upper.Ps", |r| upper(r, |d| d.pressure_capacity)),
     ("delay_table", "s, delay of the specimen table: lag of the cross-correlation peak of table.a vs ref.a", |r| {
         metric(r, |m| Some(m.lab.delay))
     }),
@@ -365,6 +369,7 @@ pub fn metrics_text(m: &Metrics, spectra: &Spectra, max_u2: Option<f64>) -> Stri
             ("force", d.force, d.force_capacity, 1e-3, "kN"),
             ("flow", d.flow, d.flow_capacity, 1e3, "L/s"),
             ("spool", d.spool, 1.0, 100.0, "%"),
+            ("pressure", d.pressure, d.pressure_capacity, 1e-6, "MPa"),
         ] {
             let _ = writeln!(
                 out,

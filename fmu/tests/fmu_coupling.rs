@@ -8,6 +8,7 @@ mod common;
 
 use common::*;
 use fmi::fmi2::instance::Common;
+use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
 use std::collections::BTreeSet;
 
@@ -22,6 +23,11 @@ fn configurations() -> Vec<(&'static str, Vec<(&'static str, Value)>)> {
         ("EHST streamed", vec![("layout", Value::Int(1)), ("signal.source", Value::Int(2))]),
         ("DLST streamed", vec![("signal.source", Value::Int(2))]),
         ("strategy 2 streamed", vec![("strategy", Value::Int(2)), ("signal.source", Value::Int(2))]),
+        ("DLST nonlinear", vec![("hydraulics", Value::Int(2))]),
+        (
+            "EHST nonlinear streamed",
+            vec![("layout", Value::Int(1)), ("hydraulics", Value::Int(2)), ("signal.source", Value::Int(2))],
+        ),
     ]
 }
 
@@ -33,6 +39,18 @@ fn declared() -> Vec<(&'static str, BTreeSet<&'static str>)> {
     let name = |index: u32| md.get_model_variables().nth(index as usize - 1).expect("an index").name.as_str();
     let unknowns = &md.model_structure.outputs.unknowns;
     unknowns.iter().map(|u| (name(u.index), u.dependencies.iter().map(|&d| name(d)).collect())).collect()
+}
+
+/// `(initial unknown, variables it is declared to depend on)` of the outputs.
+fn declared_initial() -> Vec<(&'static str, BTreeSet<&'static str>)> {
+    let md = fmu().model_description();
+    let variable = |index: u32| md.get_model_variables().nth(index as usize - 1).expect("an index");
+    let unknowns = &md.model_structure.initial_unknowns.unknowns;
+    unknowns
+        .iter()
+        .filter(|u| variable(u.index).causality == Causality::Output)
+        .map(|u| (variable(u.index).name.as_str(), u.dependencies.iter().map(|&d| variable(d).name.as_str()).collect()))
+        .collect()
 }
 
 /// An instance of `params` a little into the run, with both inputs nonzero.
@@ -74,6 +92,53 @@ fn declared_dependencies_are_the_outputs_that_move_at_the_same_instant() {
         }
     }
     assert!(seen.contains(&("table.a", "F_ext")) && seen.contains(&("ref.a", "a_in")), "{seen:?}");
+}
+
+/// In Initialization Mode, an output that a Real parameter changes is declared to depend on it
+/// (`<InitialUnknowns>`), in both hydraulics models. The chamber pressures start at
+/// `(Ps + Pr)/2` and were declared to depend on nothing.
+#[test]
+fn initial_unknowns_declare_the_parameters_that_move_them() {
+    let declared = declared_initial();
+    let parameters: Vec<(&str, f64)> = fmu()
+        .model_description()
+        .get_model_variables()
+        .filter_map(|v| match (&v.causality, &v.elem) {
+            (Causality::Parameter, ScalarVariableElement::Real(r)) => Some((v.name.as_str(), r.start?)),
+            _ => None,
+        })
+        .collect();
+    let mut seen = 0;
+    for (config, base) in [("linear", vec![]), ("nonlinear", vec![("hydraulics", Value::Int(2))])] {
+        // The outputs in Initialization Mode with `change` made, if the FMU takes it.
+        let initial = |change: Option<(&str, f64)>| -> Option<Vec<f64>> {
+            let mut s = Sim::new("initial unknowns");
+            s.set_all(&base);
+            if let Some((name, x)) = change {
+                s.inst.set_real(&[vr(name)], &[x]).ok()?;
+            }
+            Common::setup_experiment(&mut s.inst, None, 0.0, None).ok()?;
+            Common::enter_initialization_mode(&mut s.inst).ok()?;
+            let mut out = Vec::with_capacity(declared.len());
+            for (o, _) in &declared {
+                let mut v = [0.0];
+                s.inst.get_real(&[vr(o)], &mut v).ok()?;
+                out.push(v[0]);
+            }
+            Some(out)
+        };
+        let at_start = initial(None).expect("the defaults initialise");
+        for &(p, x) in &parameters {
+            let Some(moved) = initial(Some((p, if x == 0.0 { 1.0 } else { 1.1 * x }))) else { continue };
+            for (((o, deps), a), b) in declared.iter().zip(&at_start).zip(&moved) {
+                if a != b {
+                    seen += 1;
+                    assert!(deps.contains(p), "{config}: the initial {o} moves with {p} but does not declare it");
+                }
+            }
+        }
+    }
+    assert!(seen > 0, "no initial output moved with any parameter: the test cannot fail");
 }
 
 /// `fmi2GetDirectionalDerivative` of every output with respect to each input is the finite

@@ -512,16 +512,16 @@ impl Model for DlstFmu {
             Ok(()) => Ok(warnings.into_iter().map(Message::Warning).collect()),
             Err(e) => {
                 // Back to the step's start, the last point with physical values: the outputs are
-                // never garbage. A chamber fault of the nonlinear model is this step's (a shorter
-                // step or another input may pass); a response beyond physical bounds is the run's,
-                // so the FMU asks to end it (fmi2Terminated) and the importer keeps its results,
-                // unless it sets an earlier FMU state or resets.
-                let fault = p.sim.fault().is_some();
+                // never garbage. The FMU asks to end the run (fmi2Terminated), so the importer
+                // keeps its results (fmpy's simulate_fmu otherwise retries and loses them all),
+                // unless it sets an earlier FMU state or resets: a master that iterates (another
+                // F_ext) restores its saved state anyway. A shorter step alone would not pass: the
+                // internal grid is the record's. So for a chamber fault of the nonlinear model too.
                 p.sim.restore(t0, &x0[..n], f_ext, a_in);
                 self.peaks = peaks0;
                 let message =
                     format!("{e}; step discarded, the FMU stays at t = {} s (fmi2LastSuccessfulTime)", start_time + t0);
-                Err(if fault { StepError::Discard(message) } else { StepError::Terminate(message) })
+                Err(StepError::Terminate(message))
             }
         }
     }
@@ -992,7 +992,8 @@ mod tests {
 
     /// A piston driven out of its cylinder (a force far beyond the actuator's, almost no
     /// cushion) is a chamber fault: the step is discarded, named, and the model stays where it
-    /// was; a reset instance runs again.
+    /// was, asking to end the run (fmi2Terminated, as every watchdog stop: an importer keeps its
+    /// results); the model restored there runs on with another force.
     #[test]
     fn an_emptied_chamber_discards_the_step() {
         let mut m = DlstFmu::new(None);
@@ -1003,7 +1004,7 @@ mod tests {
         m.set_real(vr("F_ext"), 1e7).unwrap();
         let before = (m.get_real(vr("upper.Pa")).unwrap(), m.peaks.values, m.time());
         match m.do_step(0.01, 1.0) {
-            Err(StepError::Discard(e)) => assert!(e.contains("upper chamber") && e.contains("cylinder"), "{e}"),
+            Err(StepError::Terminate(e)) => assert!(e.contains("upper chamber") && e.contains("cylinder"), "{e}"),
             other => panic!("{other:?}"),
         }
         assert_eq!((m.get_real(vr("upper.Pa")).unwrap(), m.peaks.values, m.time()), before);

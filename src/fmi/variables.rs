@@ -11,7 +11,7 @@ use crate::choice::{choices, Choice};
 use crate::config::{Config, Prepared, Source};
 use crate::design::LoopDesign;
 use crate::params::{HydraulicsModel, Layout, Servo, Strategy, MAX_H_MAX, MIN_H_MAX};
-use crate::plant::{feedthrough_pattern, Input, Output, OUTPUTS};
+use crate::plant::{feedthrough_pattern, offset_pattern, Input, Output, OUTPUTS};
 use crate::records::Units;
 use model_description::{
     BaseUnit, Category, Causality, CoSimulation, DefaultExperiment, DependencyKind, Item, ModelDescription,
@@ -703,12 +703,14 @@ pub fn description(defaults: &Config, stop_time: f64) -> ModelDescription {
 /// - `Outputs`: an output depends on the inputs it feeds through from, each with a factor fixed
 ///   by the parameters (`fixed`); the running peaks, updated by `fmi2DoStep` only, on none
 ///   (`dependencies=""`).
-/// - `InitialUnknowns`: the loop starts at rest, so an output without feedthrough is 0 whatever
-///   the knowns (`""`); one with feedthrough depends on its inputs and on the parameters (the
-///   masses, the designed gains and the record set the factors), and a calculated parameter on
-///   the parameters alone, never on an input.
+/// - `InitialUnknowns`: the loop starts at rest, so an output without feedthrough is its value
+///   at rest, 0 (`""`) unless [`offset_pattern`] says otherwise (the chamber pressures,
+///   `(Ps + Pr)/2`: on the parameters); one with feedthrough depends on its inputs and on the
+///   parameters (the masses, the designed gains and the record set the factors), and a
+///   calculated parameter on the parameters alone, never on an input.
 fn model_structure(model_variables: &[ScalarVariable]) -> ModelStructure {
     let pattern = feedthrough_pattern();
+    let at_rest = offset_pattern();
     let table = variables();
     let index_of = |keep: &dyn Fn(&Variable) -> bool| -> Vec<usize> {
         table.iter().enumerate().filter(|(_, v)| keep(v)).map(|(i, _)| i + 1).collect()
@@ -732,7 +734,7 @@ fn model_structure(model_variables: &[ScalarVariable]) -> ModelStructure {
     }
     for u in &mut structure.initial_unknowns {
         let deps = match table[u.index - 1].access {
-            Access::Output(o) if pattern[o as usize].iter().any(|&d| d) => {
+            Access::Output(o) if pattern[o as usize].iter().any(|&d| d) || at_rest[o as usize] => {
                 let mut deps = fed_from(o);
                 deps.extend(&parameters);
                 deps.sort_unstable();

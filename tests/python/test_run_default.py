@@ -26,7 +26,7 @@ def test_run_default_prints_the_clis_metrics(fmu, cli, tmp_path):
     assert (tmp_path / "default_spectra.png").is_file(), p.stdout  # drawn by `dlst metrics --plot`
 
 
-def test_python_nrmse_is_the_clis(fmu, cli, tmp_path):
+def test_python_metrics_are_the_clis(fmu, cli, tmp_path):
     md = fmpy.read_model_description(str(fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     probe = fmpy.simulate_fmu(str(fmu), stop_time=0.0, output=["signal.duration", "signal.sample_step"])
@@ -44,5 +44,8 @@ def test_python_nrmse_is_the_clis(fmu, cli, tmp_path):
     py = dlst_metrics.nrmse(result["table.a"], result["ref.a"])
     assert 0.1 < py < 0.9
     assert abs(py - float(cli_row["NRMSE_table"])) < 1e-12 * py
+    e = dlst_metrics.frequency_error(result["table.a"], result["ref.a"])
+    assert 0.005 < e < 0.05
+    assert abs(e - float(cli_row["E_table"])) < 1e-9 * e, (e, cli_row["E_table"])
     # run_default's own call gives the same text as the CLI on these outputs.
     assert "NRMSE_table" in run_default.cli_metrics(str(cli), result, [], str(tmp_path / "spectra.png"))

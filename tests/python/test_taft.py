@@ -5,11 +5,16 @@ parameter plumbing (layout / strategy / baseCompensation / signal.file) and the 
 so a wrong value reference or a lost start value shows up as a wrong metric.
 """
 
+import sys
+
 import fmpy
 import numpy as np
 import pytest
 
-from conftest import at2_header, default_compression
+from conftest import REPO, at2_header, default_compression
+
+sys.path.insert(0, str(REPO / "scripts"))
+from dlst_metrics import frequency_error  # noqa: E402
 
 # run → (start values, E upper/table %, E lower %, max|relative.u| mm, max|lower.u| mm); None = n/a.
 CASES = {
@@ -19,12 +24,6 @@ CASES = {
                                      17.5, 9.19, 3.49, 12.63),
     "strategy2": ({"layout": 2, "strategy": 2}, 6.79, 6.62, 0.66, 12.64),
 }
-
-
-def freq_error(a: np.ndarray, ref: np.ndarray) -> float:
-    """docs/MODEL.md §6 E: sqrt(mean_k(|A_k| − |A_rk|)²) / max_k |A_rk|, single-sided DFT magnitudes."""
-    A, Ar = np.abs(np.fft.rfft(a)), np.abs(np.fft.rfft(ref))
-    return float(np.sqrt(np.mean((A - Ar) ** 2)) / Ar.max())
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -48,9 +47,9 @@ def test_taft_table(fmu, md, taft, case):
     np.testing.assert_allclose(r["time"][:npts], k * dt, rtol=0, atol=1e-12)
     r = r[:npts]
 
-    assert 100 * freq_error(r["table.a"], r["ref.a"]) == pytest.approx(e_up, abs=0.3)
+    assert 100 * frequency_error(r["table.a"], r["ref.a"]) == pytest.approx(e_up, abs=0.3)
     if e_low is not None:
-        assert 100 * freq_error(r["lower.a"], r["ref.a_low"]) == pytest.approx(e_low, abs=0.3)
+        assert 100 * frequency_error(r["lower.a"], r["ref.a_low"]) == pytest.approx(e_low, abs=0.3)
         assert 1e3 * np.abs(r["relative.u"]).max() == pytest.approx(rel_mm, abs=0.1)
     else:  # EHST: no upper table, so no relative motion
         assert np.all(r["relative.u"] == 0)
