@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from project import REPO, build_cli, motions_dir  # noqa: E402
+from project import REPO, build_cli, motions_dir, replace_section  # noqa: E402
 
 FIGURES = REPO / "docs" / "figures"
 RESULTS = REPO / "docs" / "RESULTS.md"
@@ -216,24 +216,10 @@ def row_line(label, r):
             f"{1e3 * float(r['delay_s']):.3g} ms | {float(r['peak_error']):.3g} m/s² | {pct(r['capacity_use'], 4)} |")
 
 
-def insert(text, new_section):
-    """`text` with the drive-iteration section replaced in place by `new_section` (or, the first time,
-    inserted before "## Reproduce")."""
-    start = text.find(HEADING)
-    if start >= 0:
-        end = text.find("\n## ", start + len(HEADING))
-        rest = text[end + 1:] if end >= 0 else ""
-        return text[:start] + new_section + ("\n" + rest if rest else "")
-    at = text.find("## Reproduce")
-    if at < 0:
-        return text.rstrip("\n") + "\n\n" + new_section
-    return text[:at] + new_section + "\n" + text[at:]
-
-
 def update_results(cli, motions, data):
     results = run_all(str(cli), motions, Path(data))
     figure(results)
-    RESULTS.write_text(insert(RESULTS.read_text(), section(results)))
+    RESULTS.write_text(replace_section(RESULTS.read_text(), HEADING, section(results)))
     return results
 
 

@@ -77,3 +77,18 @@ def start_values(items) -> dict:
             raise ValueError(f"--set {item!r} is not NAME=VALUE")
         values[name.strip()] = parse_value(value.strip())
     return values
+
+
+def replace_section(text: str, heading: str, section: str) -> str:
+    """`text` (a Markdown page) with the section that starts with `heading` replaced in place by
+    `section`, or, the first time, inserted before "## Reproduce" (docs/RESULTS.md: each generated
+    section is written by its own script)."""
+    start = text.find(heading)
+    if start >= 0:
+        end = text.find("\n## ", start + len(heading))
+        rest = text[end + 1:] if end >= 0 else ""
+        return text[:start] + section + ("\n" + rest if rest else "")
+    at = text.find("## Reproduce")
+    if at < 0:
+        return text.rstrip("\n") + "\n\n" + section
+    return text[:at] + section + "\n" + text[at:]
