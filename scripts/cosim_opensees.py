@@ -46,6 +46,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from coupling import SCHEMES, TableFMU, comm_times, couple, run_table_alone  # noqa: E402
 from dlst_metrics import nrmse  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
 from project import REPO, TAFT, motions_dir, start_values  # noqa: E402
 from specimen.frame import G, ShearFrame  # noqa: E402
 
@@ -479,9 +480,14 @@ def main():
     detail = {"explicit": f" ({args.order})", "jacobian": f" (F_ext ramped over the step, loop solved with the ramp's ∂table.a/∂F_ext, rtol {args.rtol})"}
     print(f"coupling: {args.scheme}" + detail.get(args.scheme, f" (Gauss–Seidel, rtol {args.rtol}, "
                                                                f"relaxation {args.relaxation})"))
-    runs, summaries, bares = compare(args.fmu, frame, start_values, t, layouts, nonlinear=nonlinear,
-                                     scheme=args.scheme, order=args.order, rtol=args.rtol,
-                                     max_iter=args.max_iter, relaxation=args.relaxation)
+    try:
+        runs, summaries, bares = compare(args.fmu, frame, start_values, t, layouts, nonlinear=nonlinear,
+                                         scheme=args.scheme, order=args.order, rtol=args.rtol,
+                                         max_iter=args.max_iter, relaxation=args.relaxation)
+    except (FMICallException, RuntimeError) as e:
+        # The FMU has logged why (above): the watchdog's cause, or the iteration that failed.
+        sys.exit(f"the coupled run stopped: {str(e).rstrip('.')}. The message above says why; a smaller --step, or "
+                 "--scheme jacobian or iterative, holds a heavier or stiffer specimen (README, the coupling map).")
     print(format_table(runs, summaries))
     print("run times: " + ", ".join(f"{r.label} {r.seconds:.1f} s" for r in runs))
     if args.png:

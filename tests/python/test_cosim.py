@@ -187,6 +187,22 @@ def test_readme_figures_of_the_schemes_on_the_frame(fmu, taft_values):
                 f"{scheme} at {h * 1e3:g} ms: README {printed} %, the run {got:.3g} %"
 
 
+@pytest.mark.slow
+def test_a_heavy_stiff_storey_through_opensees(fmu, taft_values):
+    """A 20 t, 300 Hz storey on the 10 t upper table, in OpenSees (Newmark) at 1 ms: the explicit
+    scheme diverges (the watchdog stops it); the jacobian scheme holds it within 1 %
+    of the iterative scheme at 0.25 ms (measured 0.18 %, the iterative one at 1 ms 0.39 %)."""
+    frame = ShearFrame.with_damping_ratio((20000.0,), (20000.0 * (2 * np.pi * 300.0) ** 2,), 0.02)
+    t = co.comm_times(DURATION, 1e-3)
+    fine = co.cosimulate(str(fmu), frame, taft_values, co.comm_times(DURATION, 2.5e-4), scheme="iterative")
+    jacobian = co.cosimulate(str(fmu), frame, taft_values, t, scheme="jacobian")
+    for what in ("roof_drift", "base_a"):
+        e = nrmse(getattr(jacobian, what), on_grid(getattr(fine, what), 2.5e-4, 1e-3))
+        assert e < 0.01, f"jacobian at 1 ms: {what} {100 * e:.2f} % from the iterative scheme at 0.25 ms"
+    with pytest.raises(FMICallException):
+        co.cosimulate(str(fmu), frame, taft_values, t, scheme="explicit")
+
+
 def test_relaxation(fmu, taft_values):
     """Plain Gauss–Seidel converges when the specimen's instantaneous mass is below m2, and
     diverges above it (contraction factor ≈ M/m2); Aitken relaxation converges in both cases."""
