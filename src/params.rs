@@ -363,10 +363,7 @@ impl ParamError {
         // does a value that is no number.
         let plain = unit.is_empty() || unit == "1";
         let v = |x: f64| if plain || !x.is_finite() { format!("{x}") } else { eng(x, unit) };
-        let rule = match &self.rule {
-            Rule::Finite => "is not a finite number".to_string(),
-            Rule::Positive => "must be positive".to_string(),
-            Rule::NonNegative => "must not be negative".to_string(),
+        let (value, rule) = match &self.rule {
             Rule::Below { name, value } => {
                 let short = |n: &str| n.rsplit('.').next().unwrap_or(n).to_string();
                 let (me, other) = (short(&self.name), short(name));
@@ -375,13 +372,17 @@ impl ParamError {
                     (a, b) if a == b && !plain => (format!("{} {unit}", self.value), format!("{value} {unit}")),
                     pair => pair,
                 };
-                let head = format!("parameter {} = {mine}", self.name);
-                return format!("{head} must be below {name} = {bound} (accepted: 0 ≤ {me} < {other})");
+                (mine, format!("must be below {name} = {bound} (accepted: 0 ≤ {me} < {other})"))
             }
-            Rule::Range { min, max } => format!("is outside the accepted range, {} to {}", v(*min), v(*max)),
-            Rule::MaxDamping(max) => format!("is a damping ratio above {max}"),
+            Rule::Finite => (v(self.value), "is not a finite number".to_string()),
+            Rule::Positive => (v(self.value), "must be positive".to_string()),
+            Rule::NonNegative => (v(self.value), "must not be negative".to_string()),
+            Rule::Range { min, max } => {
+                (v(self.value), format!("is outside the accepted range, {} to {}", v(*min), v(*max)))
+            }
+            Rule::MaxDamping(max) => (v(self.value), format!("is a damping ratio above {max}")),
         };
-        format!("parameter {} = {} {rule}", self.name, v(self.value))
+        format!("parameter {} = {value} {rule}", self.name)
     }
 }
 
